@@ -1,0 +1,1 @@
+//! Application edge: CLI commands.

@@ -1,0 +1,5 @@
+//! Lucent: a real-time renderer for translucent materials on Vulkan.
+
+pub mod app;
+pub mod profiles;
+pub mod scene;

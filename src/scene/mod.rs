@@ -1,0 +1,1 @@
+//! Scene description: TOML scene files in millimetres, meshes, materials, lights, camera.
