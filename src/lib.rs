@@ -2,4 +2,6 @@
 
 pub mod app;
 pub mod profiles;
+pub mod render;
 pub mod scene;
+pub mod vk;

@@ -1,1 +1,4 @@
-//! Application edge: CLI commands.
+//! Application edge: the command line, headless rendering and benchmarks.
+
+pub mod cli;
+pub mod headless;

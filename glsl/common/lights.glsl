@@ -1,0 +1,47 @@
+// Light evaluation with shadow maps. Needs frame.glsl and a `shadow_maps` sampler array.
+#ifndef LUCENT_LIGHTS_GLSL
+#define LUCENT_LIGHTS_GLSL
+
+// Direction towards the light and the irradiance at normal incidence (before N.L) at `p`.
+void light_at(int i, vec3 p, out vec3 to_light, out vec3 irradiance) {
+    Light li = frame.lights[i];
+    int type = int(li.position_type.w);
+    if (type == LIGHT_DIRECTIONAL) {
+        to_light = -normalize(li.direction_cos_outer.xyz);
+        irradiance = li.radiance_cos_inner.rgb;
+        return;
+    }
+    vec3 d = li.position_type.xyz - p;
+    float dist2 = max(dot(d, d), 1e-6);
+    to_light = d * inversesqrt(dist2);
+    irradiance = li.radiance_cos_inner.rgb / dist2;
+    if (type == LIGHT_SPOT) {
+        float c = dot(-to_light, normalize(li.direction_cos_outer.xyz));
+        irradiance *= smoothstep(li.direction_cos_outer.w, li.radiance_cos_inner.w, c);
+    }
+}
+
+// Fraction of light `i` reaching `p` (1 = lit), 3x3 PCF on a comparison sampler.
+float shadow_at(int i, vec3 p, vec3 n) {
+    Light li = frame.lights[i];
+    if (li.shadow_params.x < 0.5) {
+        return 1.0;
+    }
+    float texel = li.shadow_params.y;
+    vec4 c = li.shadow_matrix * vec4(p, 1.0);
+    vec3 ndc = c.xyz / c.w;
+    vec2 uv = ndc.xy * 0.5 + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || ndc.z > 1.0) {
+        return 1.0;
+    }
+    float z = ndc.z - li.shadow_params.z;
+    float sum = 0.0;
+    for (int y = -1; y <= 1; y++) {
+        for (int x = -1; x <= 1; x++) {
+            sum += texture(shadow_maps[i], vec3(uv + vec2(x, y) * texel, z));
+        }
+    }
+    return sum / 9.0;
+}
+
+#endif

@@ -1,0 +1,60 @@
+//! Command-line interface.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use crate::render::Technique;
+
+#[derive(Parser, Debug)]
+#[command(name = "lucent", version, about = "Real-time renderer for translucent materials (Vulkan)")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Render a scene (or the built-in default scene) headless to PNG and optionally EXR.
+    Render(RenderArgs),
+}
+
+/// Options shared by everything that opens a Vulkan device.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct DeviceArgs {
+    /// Use the Vulkan device whose name contains NAME (default: a discrete GPU, else lavapipe).
+    #[arg(long, value_name = "NAME")]
+    pub device: Option<String>,
+    /// Enable the Khronos validation layer; validation warnings or errors make the command fail.
+    #[arg(long)]
+    pub validation: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// Scene file (TOML, millimetres). Without it, the built-in default scene is rendered.
+    pub scene: Option<PathBuf>,
+    /// Output PNG (tone-mapped sRGB).
+    #[arg(short, long, default_value = "lucent.png")]
+    pub output: PathBuf,
+    /// Also write the linear HDR image as OpenEXR.
+    #[arg(long, value_name = "FILE")]
+    pub exr: Option<PathBuf>,
+    /// Output width in pixels (default: the scene's).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Output height in pixels (default: the scene's).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Exposure multiplier applied before tone mapping.
+    #[arg(long, default_value_t = 1.0)]
+    pub exposure: f32,
+    /// Rendering technique.
+    #[arg(long, value_enum, default_value_t = Technique::Baseline)]
+    pub technique: Technique,
+    /// Asset directory for `@assets/` paths (default: $LUCENT_ASSETS, else ./assets).
+    #[arg(long, value_name = "DIR")]
+    pub assets: Option<PathBuf>,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+}

@@ -1,0 +1,68 @@
+//! `lucent render`: load a scene, render one frame headless, write PNG/EXR, report pass times.
+
+use std::time::Instant;
+
+use anyhow::{bail, Context as _, Result};
+
+use super::cli::{DeviceArgs, RenderArgs};
+use crate::render::{output, RenderOptions, RenderedImage, Renderer, Technique};
+use crate::scene::{LoadOptions, Scene};
+use crate::vk::{Context, ContextOptions};
+
+/// Loads the scene named on the command line, or the built-in default.
+pub fn load_scene(path: Option<&std::path::Path>, assets: Option<&std::path::Path>, technique: Technique) -> Result<Scene> {
+    match path {
+        None => Ok(Scene::default_scene()),
+        Some(p) => {
+            let opts = LoadOptions { assets_dir: assets.map(|a| a.to_path_buf()), require_uvs: technique.needs_uvs(), ..Default::default() };
+            Ok(Scene::load(p, &opts)?)
+        }
+    }
+}
+
+/// Creates a context; with `--validation`, also returns its log for checking at the end.
+pub fn open_device(args: &DeviceArgs) -> Result<std::sync::Arc<Context>> {
+    Context::new(&ContextOptions { validation: args.validation, device: args.device.clone() }).context("cannot initialise Vulkan")
+}
+
+/// Renders `scene` once with a fresh renderer.
+pub fn render_scene(ctx: &std::sync::Arc<Context>, scene: &Scene, options: RenderOptions) -> Result<RenderedImage> {
+    let mut renderer = Renderer::new(ctx, scene, options).context("cannot set up the renderer")?;
+    Ok(renderer.render()?)
+}
+
+pub fn run(args: &RenderArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let scene = load_scene(args.scene.as_deref(), args.assets.as_deref(), args.technique)?;
+    let mut options = RenderOptions::for_scene(&scene);
+    options.width = args.width.unwrap_or(options.width);
+    options.height = args.height.unwrap_or(options.height);
+    options.exposure = args.exposure;
+    options.technique = args.technique;
+    if !(options.exposure.is_finite() && options.exposure > 0.0) {
+        bail!("--exposure must be a positive number, got {}", args.exposure);
+    }
+    let ctx = open_device(&args.device)?;
+    let log = ctx.validation_log();
+    let t_load = t0.elapsed();
+    let img = render_scene(&ctx, &scene, options)?;
+    output::write_png(&img, &args.output)?;
+    if let Some(exr) = &args.exr {
+        output::write_exr(&img, exr)?;
+    }
+    println!("device: {}", ctx.info.name);
+    println!("scene: {} ({} objects, {} lights), {}x{}, technique {:?}", scene.name, scene.objects.len(), scene.lights.len(), img.width, img.height, args.technique);
+    for (name, ms) in &img.timings {
+        println!("  gpu {name:<16} {ms:9.3} ms");
+    }
+    drop(ctx);
+    println!("wrote {} (scene + device {:.2} s, total {:.2} s)", args.output.display(), t_load.as_secs_f64(), t0.elapsed().as_secs_f64());
+    let msgs = log.messages();
+    if !msgs.is_empty() {
+        for m in &msgs {
+            eprintln!("validation: {m}");
+        }
+        bail!("{} validation message(s) of severity warning or error", msgs.len());
+    }
+    Ok(())
+}

@@ -1,0 +1,167 @@
+//! The scene on the GPU: vertex/index buffers per mesh, material textures, and draw records.
+//! Uploaded once; owned by the renderer.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3};
+
+use super::gpu_types::{SurfacePush, Vertex};
+use crate::scene::{Material, Mesh, Scene, Texture};
+use crate::vk::{self, Buffer, Context, Frame, Image, ImageDesc, Sampler, SamplerKind, VkResult};
+
+pub struct GpuMesh {
+    pub vertices: Buffer,
+    pub indices: Buffer,
+    pub index_count: u32,
+}
+
+/// The textures of one material; `None` slots use the renderer's defaults.
+pub struct GpuMaterial {
+    pub albedo: Option<Image>,
+    pub normal: Option<Image>,
+    pub roughness: Option<Image>,
+    pub specular: Option<Image>,
+    pub albedo_factor: Vec3,
+    pub roughness_factor: f32,
+    pub eta: f32,
+    pub specular_scale: f32,
+}
+
+pub struct Draw {
+    pub mesh: usize,
+    pub material: usize,
+    pub model: Mat4,
+}
+
+/// 1x1 fallback textures bound where a material has none.
+pub struct DefaultTextures {
+    pub white: Image,
+    pub flat_normal: Image,
+}
+
+pub struct GpuScene {
+    pub meshes: Vec<GpuMesh>,
+    pub materials: Vec<GpuMaterial>,
+    pub draws: Vec<Draw>,
+    pub defaults: DefaultTextures,
+    pub material_sampler: Sampler,
+    /// World-space bounding sphere of all objects (centre, radius) in mm.
+    pub bounds: (Vec3, f32),
+}
+
+fn vertices_of(mesh: &Mesh) -> Vec<Vertex> {
+    (0..mesh.positions.len())
+        .map(|i| Vertex {
+            position: mesh.positions[i],
+            normal: mesh.normals[i],
+            uv: mesh.uvs.as_ref().map(|u| u[i]).unwrap_or([0.0, 0.0]),
+            tangent: mesh.tangents.as_ref().map(|t| t[i]).unwrap_or([1.0, 0.0, 0.0, 1.0]),
+        })
+        .collect()
+}
+
+/// Mip count for a full chain down to 1x1.
+pub fn mip_count(w: u32, h: u32) -> u32 {
+    32 - w.max(h).max(1).leading_zeros()
+}
+
+/// Uploads RGBA8 texels into a sampled image with a full mip chain, in SHADER_READ_ONLY_OPTIMAL.
+pub fn upload_rgba8(ctx: &Arc<Context>, frame: &mut Frame, width: u32, height: u32, srgb: bool, rgba: &[u8], name: &str) -> VkResult<Image> {
+    let format = if srgb { vk::raw::Format::R8G8B8A8_SRGB } else { vk::raw::Format::R8G8B8A8_UNORM };
+    let mut desc = ImageDesc::new_2d(
+        width,
+        height,
+        format,
+        vk::raw::ImageUsageFlags::SAMPLED | vk::raw::ImageUsageFlags::TRANSFER_DST | vk::raw::ImageUsageFlags::TRANSFER_SRC,
+    );
+    desc.mip_levels = mip_count(width, height);
+    let image = Image::new(ctx, desc, name)?;
+    let staging = Buffer::with_data(ctx, rgba, vk::raw::BufferUsageFlags::TRANSFER_SRC, &format!("{name}.staging"))?;
+    let mut rec = frame.record()?;
+    let t = vk::transition(None, vk::Usage::TransferDst, false).expect("first use");
+    rec.image_barrier(&image, &t);
+    rec.copy_buffer_to_image(&staging, &image);
+    rec.generate_mips_to_shader_read(&image);
+    rec.finish()?;
+    frame.submit_and_wait()?;
+    drop(staging);
+    Ok(image)
+}
+
+fn upload_texture(ctx: &Arc<Context>, frame: &mut Frame, t: &Texture, name: &str) -> VkResult<Image> {
+    upload_rgba8(ctx, frame, t.width, t.height, t.srgb, &t.rgba8, name)
+}
+
+impl GpuScene {
+    pub fn new(ctx: &Arc<Context>, scene: &Scene) -> VkResult<GpuScene> {
+        let mut frame = Frame::new(ctx, 1, "upload")?;
+        let usage_v = vk::raw::BufferUsageFlags::VERTEX_BUFFER;
+        let usage_i = vk::raw::BufferUsageFlags::INDEX_BUFFER;
+
+        let mut mesh_index: HashMap<*const Mesh, usize> = HashMap::new();
+        let mut meshes = Vec::new();
+        let mut draws = Vec::new();
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for obj in &scene.objects {
+            let key = Arc::as_ptr(&obj.mesh);
+            let mi = match mesh_index.get(&key) {
+                Some(i) => *i,
+                None => {
+                    let verts = vertices_of(&obj.mesh);
+                    let vb = Buffer::with_data(ctx, bytemuck::cast_slice(&verts), usage_v, &format!("{}.vertices", obj.name))?;
+                    let ib = Buffer::with_data(ctx, bytemuck::cast_slice(&obj.mesh.indices), usage_i, &format!("{}.indices", obj.name))?;
+                    meshes.push(GpuMesh { vertices: vb, indices: ib, index_count: obj.mesh.indices.len() as u32 });
+                    mesh_index.insert(key, meshes.len() - 1);
+                    meshes.len() - 1
+                }
+            };
+            for p in &obj.mesh.positions {
+                let w = obj.transform.transform_point3(Vec3::from(*p));
+                lo = lo.min(w);
+                hi = hi.max(w);
+            }
+            draws.push(Draw { mesh: mi, material: obj.material, model: obj.transform });
+        }
+        let bounds = if lo.x.is_finite() { ((lo + hi) * 0.5, ((hi - lo) * 0.5).length().max(1e-3)) } else { (Vec3::ZERO, 1.0) };
+
+        let mut materials = Vec::new();
+        for m in &scene.materials {
+            materials.push(upload_material(ctx, &mut frame, m)?);
+        }
+        let white = upload_rgba8(ctx, &mut frame, 1, 1, false, &[255, 255, 255, 255], "default.white")?;
+        let flat_normal = upload_rgba8(ctx, &mut frame, 1, 1, false, &[128, 128, 255, 255], "default.flat_normal")?;
+        let material_sampler = Sampler::new(ctx, SamplerKind::LinearRepeat, "material.sampler")?;
+        Ok(GpuScene { meshes, materials, draws, defaults: DefaultTextures { white, flat_normal }, material_sampler, bounds })
+    }
+}
+
+fn upload_material(ctx: &Arc<Context>, frame: &mut Frame, m: &Material) -> VkResult<GpuMaterial> {
+    let up = |frame: &mut Frame, t: &Option<Arc<Texture>>, slot: &str| -> VkResult<Option<Image>> {
+        t.as_ref().map(|t| upload_texture(ctx, frame, t, &format!("{}.{slot}", m.name))).transpose()
+    };
+    Ok(GpuMaterial {
+        albedo: up(frame, &m.albedo_texture, "albedo")?,
+        normal: up(frame, &m.normal_texture, "normal")?,
+        roughness: up(frame, &m.roughness_texture, "roughness")?,
+        specular: up(frame, &m.specular_texture, "specular")?,
+        // With an albedo texture, the texture is the diffuse colour; without, the material's
+        // total diffuse reflectance R_d (times its albedo tint) is.
+        albedo_factor: if m.albedo_texture.is_some() { m.albedo } else { m.diffuse_albedo() },
+        roughness_factor: m.roughness,
+        eta: m.eta,
+        specular_scale: 1.0,
+    })
+}
+
+impl GpuMaterial {
+    pub fn push(&self, model: Mat4) -> SurfacePush {
+        SurfacePush {
+            model: model.to_cols_array_2d(),
+            albedo: [self.albedo_factor.x, self.albedo_factor.y, self.albedo_factor.z, 1.0],
+            params: [self.roughness_factor, self.eta, self.specular_scale, 0.0],
+            flags: [self.albedo.is_some() as u32, self.normal.is_some() as u32, self.roughness.is_some() as u32, self.specular.is_some() as u32],
+        }
+    }
+}

@@ -1,0 +1,65 @@
+//! Plain-old-data mirrors of the GLSL uniform and push-constant blocks (std140 layouts).
+
+use bytemuck::{Pod, Zeroable};
+
+pub const MAX_LIGHTS: usize = 4;
+
+pub const LIGHT_DIRECTIONAL: f32 = 0.0;
+pub const LIGHT_POINT: f32 = 1.0;
+pub const LIGHT_SPOT: f32 = 2.0;
+
+/// `struct Light` in glsl/common/frame.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuLight {
+    pub position_type: [f32; 4],
+    pub direction_cos_outer: [f32; 4],
+    pub radiance_cos_inner: [f32; 4],
+    pub shadow_matrix: [[f32; 4]; 4],
+    pub shadow_params: [f32; 4],
+}
+
+/// `FrameUniforms` in glsl/common/frame.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct FrameUniforms {
+    pub view_proj: [[f32; 4]; 4],
+    pub camera_position: [f32; 4],
+    pub ambient: [f32; 4],
+    pub lights: [GpuLight; MAX_LIGHTS],
+}
+
+/// Push constants of surface.vert / surface.frag.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct SurfacePush {
+    pub model: [[f32; 4]; 4],
+    pub albedo: [f32; 4],
+    pub params: [f32; 4],
+    pub flags: [u32; 4],
+}
+
+/// Interleaved vertex: position, normal, uv, tangent (48 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Vertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub uv: [f32; 2],
+    pub tangent: [f32; 4],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn std140_sizes_match_glsl() {
+        // GLSL std140: Light = 3 vec4 + mat4 + vec4 = 128 bytes; FrameUniforms = 64 + 16 + 16 + 4*128.
+        assert_eq!(std::mem::size_of::<GpuLight>(), 128);
+        assert_eq!(std::mem::size_of::<FrameUniforms>(), 96 + MAX_LIGHTS * 128);
+        assert_eq!(std::mem::size_of::<SurfacePush>(), 112);
+        assert!(std::mem::size_of::<SurfacePush>() <= 128, "push constants must fit the guaranteed 128 bytes");
+        assert_eq!(std::mem::size_of::<Vertex>(), 48);
+    }
+}

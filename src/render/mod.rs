@@ -1,0 +1,229 @@
+//! The renderer: uploads a scene, owns the passes and targets, and renders frames.
+//!
+//! A frame is one plain function (`Renderer::record_frame`) that lists the passes in order; the
+//! `PassRunner` adds barriers, labels and timestamps around each.
+
+pub mod gpu_scene;
+pub mod gpu_types;
+pub mod graph;
+pub mod lights;
+pub mod output;
+pub mod passes;
+
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::scene::Scene;
+use crate::vk::{raw, Buffer, Context, Frame, Image, ImageDesc, MemoryLocation, Sampler, SamplerKind, VkError, VkResult};
+use gpu_scene::GpuScene;
+use gpu_types::{FrameUniforms, MAX_LIGHTS};
+use graph::PassRunner;
+use passes::copy::{ReadbackIo, ReadbackPass};
+use passes::shadow::{dummy_shadow, ClearDepthPass, ShadowPass, ShadowPipeline};
+use passes::surface::{SurfaceIo, SurfacePass, DEPTH_FORMAT, HDR_FORMAT};
+use passes::tonemap::{TonemapIo, TonemapPass, LDR_FORMAT};
+
+/// Rendering technique. Only the baseline exists so far.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Technique {
+    /// Lambert + GGX without subsurface scattering: the reference every technique is compared with.
+    Baseline,
+}
+
+impl Technique {
+    /// Whether meshes need UVs for this technique.
+    pub fn needs_uvs(self) -> bool {
+        false
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct RenderOptions {
+    pub width: u32,
+    pub height: u32,
+    pub exposure: f32,
+    /// Uniform ambient radiance (linear RGB), so that shadowed areas are not pitch black.
+    pub ambient: Vec3,
+    pub technique: Technique,
+}
+
+impl RenderOptions {
+    pub fn for_scene(scene: &Scene) -> Self {
+        RenderOptions { width: scene.width, height: scene.height, exposure: 1.0, ambient: Vec3::new(0.02, 0.022, 0.028), technique: Technique::Baseline }
+    }
+}
+
+/// A rendered frame read back to the host.
+pub struct RenderedImage {
+    pub width: u32,
+    pub height: u32,
+    /// Tone-mapped sRGB, RGBA8, rows top to bottom.
+    pub ldr_rgba8: Vec<u8>,
+    /// Linear HDR radiance, RGBA f32.
+    pub hdr_rgba32f: Vec<f32>,
+    /// GPU time per pass, ms, in execution order.
+    pub timings: Vec<(String, f64)>,
+}
+
+/// Colour, depth and output images at the output size, plus their readback buffers.
+struct Targets {
+    hdr: Image,
+    depth: Image,
+    ldr: Image,
+    ldr_readback: Buffer,
+    hdr_readback: Buffer,
+}
+
+impl Targets {
+    fn new(ctx: &Arc<Context>, w: u32, h: u32) -> VkResult<Self> {
+        use raw::ImageUsageFlags as U;
+        let hdr = Image::new(ctx, ImageDesc::new_2d(w, h, HDR_FORMAT, U::COLOR_ATTACHMENT | U::SAMPLED | U::TRANSFER_SRC), "target.hdr")?;
+        let depth = Image::new(ctx, ImageDesc::new_2d(w, h, DEPTH_FORMAT, U::DEPTH_STENCIL_ATTACHMENT), "target.depth")?;
+        let ldr = Image::new(ctx, ImageDesc::new_2d(w, h, LDR_FORMAT, U::STORAGE | U::TRANSFER_SRC), "target.ldr")?;
+        let px = w as u64 * h as u64;
+        let ldr_readback = Buffer::new(ctx, px * 4, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "readback.ldr")?;
+        let hdr_readback = Buffer::new(ctx, px * 8, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "readback.hdr")?;
+        Ok(Targets { hdr, depth, ldr, ldr_readback, hdr_readback })
+    }
+}
+
+pub struct Renderer {
+    // Drop order = field order: the frame (which waits for the GPU) goes first.
+    frame: Frame,
+    runner: PassRunner,
+    targets: Targets,
+    surface: SurfacePass,
+    tonemap: TonemapPass,
+    shadows: Vec<ShadowPass>,
+    dummy_shadow: Image,
+    uniforms: Buffer,
+    shadow_sampler: Sampler,
+    linear_sampler: Sampler,
+    scene: GpuScene,
+    frame_data: FrameUniforms,
+    camera: crate::scene::Camera,
+    options: RenderOptions,
+    ctx: Arc<Context>,
+}
+
+impl Renderer {
+    pub fn new(ctx: &Arc<Context>, scene: &Scene, options: RenderOptions) -> VkResult<Renderer> {
+        if options.width == 0 || options.height == 0 || options.width > 16384 || options.height > 16384 {
+            return Err(VkError::Other(format!("output size {}x{} must be between 1 and 16384", options.width, options.height)));
+        }
+        let gpu_scene = GpuScene::new(ctx, scene)?;
+        let (centre, radius) = gpu_scene.bounds;
+        let lights = lights::gpu_lights(&scene.lights, centre, radius);
+        if scene.lights.len() > MAX_LIGHTS {
+            log::warn!("scene has {} lights; only the first {MAX_LIGHTS} are used", scene.lights.len());
+        }
+        let shadow_pipeline = Arc::new(ShadowPipeline::new(ctx)?);
+        let mut shadows = Vec::new();
+        let mut frame_data = FrameUniforms::default();
+        for (i, (gl, m)) in lights.iter().enumerate() {
+            frame_data.lights[i] = *gl;
+            if let Some(m) = m {
+                shadows.push(ShadowPass::new(ctx, &shadow_pipeline, i, scene.lights[i].shadow_map_size, *m)?);
+            }
+        }
+        frame_data.ambient = [options.ambient.x, options.ambient.y, options.ambient.z, 0.0];
+        let uniforms = Buffer::new(
+            ctx,
+            std::mem::size_of::<FrameUniforms>() as u64,
+            raw::BufferUsageFlags::UNIFORM_BUFFER,
+            MemoryLocation::CpuToGpu,
+            "frame.uniforms",
+        )?;
+        Ok(Renderer {
+            frame: Frame::new(ctx, 16, "frame")?,
+            runner: PassRunner::new(),
+            targets: Targets::new(ctx, options.width, options.height)?,
+            surface: SurfacePass::new(ctx)?,
+            tonemap: TonemapPass::new(ctx, options.exposure)?,
+            shadows,
+            dummy_shadow: dummy_shadow(ctx)?,
+            uniforms,
+            shadow_sampler: Sampler::new(ctx, SamplerKind::ShadowCompare, "shadow.sampler")?,
+            linear_sampler: Sampler::new(ctx, SamplerKind::LinearClamp, "linear.sampler")?,
+            scene: gpu_scene,
+            frame_data,
+            camera: scene.camera.clone(),
+            options,
+            ctx: ctx.clone(),
+        })
+    }
+
+    /// Recreates the size-dependent targets.
+    pub fn resize(&mut self, width: u32, height: u32) -> VkResult<()> {
+        if width == 0 || height == 0 {
+            return Err(VkError::Other("cannot render at zero size".into()));
+        }
+        self.frame.wait()?;
+        self.targets = Targets::new(&self.ctx, width, height)?;
+        self.options.width = width;
+        self.options.height = height;
+        Ok(())
+    }
+
+    fn update_uniforms(&mut self) -> VkResult<()> {
+        let aspect = self.options.width as f32 / self.options.height as f32;
+        let vp = self.camera.proj(aspect) * self.camera.view();
+        self.frame_data.view_proj = vp.to_cols_array_2d();
+        let c = self.camera.position;
+        let n = self.scene_light_count();
+        self.frame_data.camera_position = [c.x, c.y, c.z, n as f32];
+        let data = self.frame_data;
+        self.uniforms.write(0, bytemuck::bytes_of(&data))
+    }
+
+    fn scene_light_count(&self) -> usize {
+        self.frame_data.lights.iter().filter(|l| l.radiance_cos_inner[..3].iter().any(|v| *v != 0.0)).count()
+    }
+
+    /// Records the frame's passes in order.
+    fn record_frame(&mut self) -> VkResult<()> {
+        self.runner.reset();
+        let mut rec = self.frame.record()?;
+        let runner = &mut self.runner;
+        runner.run(&mut rec, &ClearDepthPass { image: &self.dummy_shadow }, &())?;
+        for s in &self.shadows {
+            runner.run(&mut rec, s, &&self.scene)?;
+        }
+        let mut shadow_maps = [&self.dummy_shadow; MAX_LIGHTS];
+        for s in &self.shadows {
+            shadow_maps[s.light_index] = &s.depth;
+        }
+        let t = &self.targets;
+        let surface_io = SurfaceIo {
+            scene: &self.scene,
+            uniforms: &self.uniforms,
+            shadow_maps,
+            shadow_sampler: &self.shadow_sampler,
+            hdr: &t.hdr,
+            depth: &t.depth,
+        };
+        runner.run(&mut rec, &self.surface, &surface_io)?;
+        runner.run(&mut rec, &self.tonemap, &TonemapIo { hdr: &t.hdr, ldr: &t.ldr, sampler: &self.linear_sampler })?;
+        runner.run(&mut rec, &ReadbackPass, &ReadbackIo { copies: vec![(&t.ldr, &t.ldr_readback), (&t.hdr, &t.hdr_readback)] })?;
+        rec.finish()
+    }
+
+    /// Renders one frame and reads it back.
+    pub fn render(&mut self) -> VkResult<RenderedImage> {
+        self.update_uniforms()?;
+        self.record_frame()?;
+        self.frame.submit_and_wait()?;
+        let timings = self.frame.timings()?;
+        let (w, h) = (self.options.width, self.options.height);
+        let px = (w * h) as usize;
+        let ldr_rgba8 = self.targets.ldr_readback.mapped()?[..px * 4].to_vec();
+        let hdr_half: &[u16] = bytemuck::cast_slice(&self.targets.hdr_readback.mapped()?[..px * 8]);
+        let hdr_rgba32f = hdr_half.iter().map(|h| half::f16::from_bits(*h).to_f32()).collect();
+        Ok(RenderedImage { width: w, height: h, ldr_rgba8, hdr_rgba32f, timings })
+    }
+
+    pub fn context(&self) -> &Arc<Context> {
+        &self.ctx
+    }
+}

@@ -1,0 +1,24 @@
+//! One file per GPU pass. Each pass owns its pipeline (and private images), declares what it
+//! reads and writes in `accesses`, and records its commands in `record`.
+
+pub mod copy;
+pub mod shadow;
+pub mod surface;
+pub mod tonemap;
+
+use crate::render::gpu_types::Vertex;
+use crate::vk::{raw, VertexAttr};
+
+/// Vertex attributes of [`Vertex`]: position, normal, uv, tangent.
+pub fn vertex_attributes() -> (u32, Vec<VertexAttr>) {
+    let stride = std::mem::size_of::<Vertex>() as u32;
+    (
+        stride,
+        vec![
+            VertexAttr { format: raw::Format::R32G32B32_SFLOAT, offset: 0 },
+            VertexAttr { format: raw::Format::R32G32B32_SFLOAT, offset: 12 },
+            VertexAttr { format: raw::Format::R32G32_SFLOAT, offset: 24 },
+            VertexAttr { format: raw::Format::R32G32B32A32_SFLOAT, offset: 32 },
+        ],
+    )
+}

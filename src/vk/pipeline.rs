@@ -1,0 +1,246 @@
+//! Pipelines: push-descriptor set layouts, pipeline layouts, graphics (dynamic rendering) and
+//! compute pipelines. Each struct owns its Vulkan objects and destroys them in `Drop`.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::context::Context;
+use super::error::{Check, VkError, VkResult};
+
+/// One descriptor binding of set 0 (bindings are numbered in order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    Uniform,
+    Storage,
+    /// Combined image sampler; `count` > 1 makes an array.
+    Sampled { count: u32 },
+    StorageImage,
+}
+
+impl BindingKind {
+    fn vk_type(self) -> vk::DescriptorType {
+        match self {
+            BindingKind::Uniform => vk::DescriptorType::UNIFORM_BUFFER,
+            BindingKind::Storage => vk::DescriptorType::STORAGE_BUFFER,
+            BindingKind::Sampled { .. } => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            BindingKind::StorageImage => vk::DescriptorType::STORAGE_IMAGE,
+        }
+    }
+    fn count(self) -> u32 {
+        match self {
+            BindingKind::Sampled { count } => count,
+            _ => 1,
+        }
+    }
+}
+
+/// A pipeline layout with one push-descriptor set and an optional push-constant range.
+pub struct PipelineLayout {
+    ctx: Arc<Context>,
+    pub(crate) set_layout: vk::DescriptorSetLayout,
+    pub(crate) raw: vk::PipelineLayout,
+    pub bindings: Vec<BindingKind>,
+    pub push_constant_size: u32,
+    pub(crate) stages: vk::ShaderStageFlags,
+}
+
+impl PipelineLayout {
+    pub fn new(ctx: &Arc<Context>, stages: vk::ShaderStageFlags, bindings: &[BindingKind], push_constant_size: u32, name: &str) -> VkResult<Self> {
+        let vk_bindings: Vec<_> = bindings
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(i as u32)
+                    .descriptor_type(b.vk_type())
+                    .descriptor_count(b.count())
+                    .stage_flags(stages)
+            })
+            .collect();
+        let info = vk::DescriptorSetLayoutCreateInfo::default()
+            .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
+            .bindings(&vk_bindings);
+        // SAFETY: valid create infos; destroyed in Drop or on the error path.
+        let set_layout = unsafe { ctx.device.create_descriptor_set_layout(&info, None) }.check("vkCreateDescriptorSetLayout")?;
+        let ranges = [vk::PushConstantRange { stage_flags: stages, offset: 0, size: push_constant_size }];
+        let set_layouts = [set_layout];
+        let mut li = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+        if push_constant_size > 0 {
+            li = li.push_constant_ranges(&ranges);
+        }
+        let raw = match unsafe { ctx.device.create_pipeline_layout(&li, None) }.check("vkCreatePipelineLayout") {
+            Ok(r) => r,
+            Err(e) => {
+                unsafe { ctx.device.destroy_descriptor_set_layout(set_layout, None) };
+                return Err(e);
+            }
+        };
+        ctx.set_name(set_layout, &format!("{name}.set0"));
+        ctx.set_name(raw, name);
+        Ok(PipelineLayout { ctx: ctx.clone(), set_layout, raw, bindings: bindings.to_vec(), push_constant_size, stages })
+    }
+}
+
+impl Drop for PipelineLayout {
+    fn drop(&mut self) {
+        // SAFETY: pipelines using this layout hold an Arc to it, so they are gone.
+        unsafe {
+            self.ctx.device.destroy_pipeline_layout(self.raw, None);
+            self.ctx.device.destroy_descriptor_set_layout(self.set_layout, None);
+        }
+    }
+}
+
+struct ShaderModule<'a> {
+    ctx: &'a Context,
+    raw: vk::ShaderModule,
+}
+
+impl<'a> ShaderModule<'a> {
+    fn new(ctx: &'a Context, spv: &[u8]) -> VkResult<Self> {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spv)).map_err(|e| VkError::Other(format!("bad SPIR-V: {e}")))?;
+        let info = vk::ShaderModuleCreateInfo::default().code(&words);
+        // SAFETY: `words` is SPIR-V produced by shaderc at build time.
+        let raw = unsafe { ctx.device.create_shader_module(&info, None) }.check("vkCreateShaderModule")?;
+        Ok(ShaderModule { ctx, raw })
+    }
+}
+
+impl Drop for ShaderModule<'_> {
+    fn drop(&mut self) {
+        // SAFETY: modules are only needed during pipeline creation.
+        unsafe { self.ctx.device.destroy_shader_module(self.raw, None) };
+    }
+}
+
+/// A vertex attribute: location = index, format, byte offset in the single interleaved binding.
+#[derive(Clone, Copy, Debug)]
+pub struct VertexAttr {
+    pub format: vk::Format,
+    pub offset: u32,
+}
+
+#[derive(Clone, Debug)]
+pub struct GraphicsDesc<'a> {
+    pub name: &'a str,
+    pub vertex_spv: &'a [u8],
+    pub fragment_spv: Option<&'a [u8]>,
+    pub vertex_stride: u32,
+    pub attributes: Vec<VertexAttr>,
+    pub color_formats: Vec<vk::Format>,
+    pub depth_format: Option<vk::Format>,
+    pub cull: vk::CullModeFlags,
+    pub depth_test: bool,
+    pub depth_write: bool,
+    /// Constant and slope depth bias (shadow maps).
+    pub depth_bias: Option<(f32, f32)>,
+    /// Additive blending on every colour target.
+    pub additive_blend: bool,
+}
+
+pub struct Pipeline {
+    ctx: Arc<Context>,
+    pub(crate) raw: vk::Pipeline,
+    pub layout: Arc<PipelineLayout>,
+    pub(crate) bind_point: vk::PipelineBindPoint,
+}
+
+impl Pipeline {
+    pub fn graphics(ctx: &Arc<Context>, layout: &Arc<PipelineLayout>, d: &GraphicsDesc) -> VkResult<Pipeline> {
+        let vs = ShaderModule::new(ctx, d.vertex_spv)?;
+        let fs = match d.fragment_spv {
+            Some(f) => Some(ShaderModule::new(ctx, f)?),
+            None => None,
+        };
+        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs.raw).name(c"main")];
+        if let Some(fs) = &fs {
+            stages.push(vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.raw).name(c"main"));
+        }
+        let binding = [vk::VertexInputBindingDescription { binding: 0, stride: d.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }];
+        let attrs: Vec<_> = d
+            .attributes
+            .iter()
+            .enumerate()
+            .map(|(i, a)| vk::VertexInputAttributeDescription { location: i as u32, binding: 0, format: a.format, offset: a.offset })
+            .collect();
+        let mut vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
+        if d.vertex_stride > 0 {
+            vertex_input = vertex_input.vertex_binding_descriptions(&binding).vertex_attribute_descriptions(&attrs);
+        }
+        let ia = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let vp = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let mut rs = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(d.cull)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        if let Some((c, s)) = d.depth_bias {
+            rs = rs.depth_bias_enable(true).depth_bias_constant_factor(c).depth_bias_slope_factor(s);
+        }
+        let ms = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let ds = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(d.depth_test)
+            .depth_write_enable(d.depth_write)
+            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        let blend: Vec<_> = d
+            .color_formats
+            .iter()
+            .map(|_| {
+                let b = vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
+                if d.additive_blend {
+                    b.blend_enable(true)
+                        .src_color_blend_factor(vk::BlendFactor::ONE)
+                        .dst_color_blend_factor(vk::BlendFactor::ONE)
+                        .color_blend_op(vk::BlendOp::ADD)
+                        .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                        .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+                        .alpha_blend_op(vk::BlendOp::ADD)
+                } else {
+                    b
+                }
+            })
+            .collect();
+        let cb = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
+        let dyn_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dy = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dyn_states);
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&d.color_formats)
+            .depth_attachment_format(d.depth_format.unwrap_or(vk::Format::UNDEFINED));
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&ia)
+            .viewport_state(&vp)
+            .rasterization_state(&rs)
+            .multisample_state(&ms)
+            .depth_stencil_state(&ds)
+            .color_blend_state(&cb)
+            .dynamic_state(&dy)
+            .layout(layout.raw)
+            .push_next(&mut rendering);
+        // SAFETY: all referenced state lives until the call returns.
+        let raw = unsafe { ctx.device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
+            .map_err(|(_, result)| VkError::Call { call: "vkCreateGraphicsPipelines", result })?[0];
+        ctx.set_name(raw, d.name);
+        Ok(Pipeline { ctx: ctx.clone(), raw, layout: layout.clone(), bind_point: vk::PipelineBindPoint::GRAPHICS })
+    }
+
+    pub fn compute(ctx: &Arc<Context>, layout: &Arc<PipelineLayout>, spv: &[u8], name: &str) -> VkResult<Pipeline> {
+        let cs = ShaderModule::new(ctx, spv)?;
+        let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(cs.raw).name(c"main");
+        let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw);
+        // SAFETY: as above.
+        let raw = unsafe { ctx.device.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) }
+            .map_err(|(_, result)| VkError::Call { call: "vkCreateComputePipelines", result })?[0];
+        ctx.set_name(raw, name);
+        Ok(Pipeline { ctx: ctx.clone(), raw, layout: layout.clone(), bind_point: vk::PipelineBindPoint::COMPUTE })
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        // SAFETY: owners drop pipelines only after the GPU finished the frames that used them.
+        unsafe { self.ctx.device.destroy_pipeline(self.raw, None) };
+    }
+}

@@ -1,0 +1,65 @@
+//! Golden-image tests: headless renders on lavapipe with validation on, compared with committed
+//! references in tests/golden/. Re-bless with `LUCENT_BLESS=1 cargo test --test golden` after
+//! looking at the new images in tests/output/ (or the goldens' git diff).
+
+mod common;
+
+use common::*;
+use lucent::render::RenderOptions;
+use lucent::scene::Scene;
+
+/// lavapipe renders bit-identically across runs and thread counts (PLATFORM.md), so the goldens
+/// were made on Mesa 22.3.6 llvmpipe and hold exactly there. The tolerance leaves room for other
+/// drivers and Mesa versions: rasterisation rules at silhouette edges and shadow-map PCF can move
+/// a few edge pixels (allow 0.5% of pixels beyond 12/255), and transcendental precision can shift
+/// smooth shading by a level or two (mean error under 1/255).
+const BASELINE: Tolerance = Tolerance { pixel_threshold: 12, max_fraction: 0.005, max_mean_error: 1.0 };
+
+fn small(scene: &Scene) -> RenderOptions {
+    let mut o = RenderOptions::for_scene(scene);
+    o.width = 256;
+    o.height = 256;
+    o
+}
+
+#[test]
+fn default_scene_baseline() {
+    let scene = Scene::default_scene();
+    let img = render_validated(&scene, small(&scene));
+    check_golden("default-baseline", &img, BASELINE);
+}
+
+#[test]
+fn spheres_baseline() {
+    let scene = load_scene("scenes/spheres.toml");
+    let img = render_validated(&scene, small(&scene));
+    check_golden("spheres-baseline", &img, BASELINE);
+}
+
+/// The comparator must catch a deliberate change: paint a square into the committed golden and
+/// check that the comparison fails and writes the diff image.
+#[test]
+fn changed_golden_fails_and_writes_diff() {
+    let golden = repo().join("tests/golden/spheres-baseline.png");
+    let mut changed = image::open(&golden).expect("committed golden").to_rgba8();
+    for y in 100..130 {
+        for x in 100..130 {
+            changed.put_pixel(x, y, image::Rgba([255, 0, 255, 255]));
+        }
+    }
+    let diff = output_dir().join("changed-golden-diff.png");
+    let _ = std::fs::remove_file(&diff);
+    let r = compare_with_file("changed-golden", &changed, &golden, &BASELINE);
+    assert!(r.is_err(), "a 30x30 magenta square must fail the comparison: {r:?}");
+    assert!(diff.exists(), "diff image not written");
+    // And the unchanged golden passes against itself.
+    let same = image::open(&golden).unwrap().to_rgba8();
+    assert!(compare_with_file("same-golden", &same, &golden, &BASELINE).is_ok());
+}
+
+#[test]
+fn black_image_is_rejected() {
+    let black = image::RgbaImage::from_pixel(64, 64, image::Rgba([0, 0, 0, 255]));
+    let r = std::panic::catch_unwind(|| assert_has_content(&black, "black"));
+    assert!(r.is_err(), "a black image must not count as content");
+}
