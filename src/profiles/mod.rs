@@ -2,3 +2,4 @@
 //! No Vulkan types here.
 
 pub mod presets;
+pub mod rd;
