@@ -1,0 +1,170 @@
+//! Materials: physical coefficients per RGB channel (mm^-1) and optional textures.
+//!
+//! Conventions:
+//! - `eta`: relative index of refraction, default [`DEFAULT_ETA`] = 1.4 (skin F0 = 0.028).
+//! - `roughness`: *perceptual* roughness in (0, 1]; the GGX alpha is `roughness^2`.
+//!   A roughness texture (linear, red channel) replaces it per texel.
+//! - `albedo`: RGB multiplier in [0, 1], default 1. Texture-space diffusion multiplies the
+//!   blurred irradiance by it (and by the albedo texture); the no-SSS baseline uses
+//!   [`Material::diffuse_albedo`].
+
+use crate::profiles::rd::total_diffuse_reflectance_jensen;
+use glam::Vec3;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+pub const DEFAULT_ETA: f32 = 1.4;
+pub const DEFAULT_ROUGHNESS: f32 = 0.4;
+
+/// An image loaded into memory as RGBA8, top row first (see mesh.rs for the v flip).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    pub path: PathBuf,
+    pub width: u32,
+    pub height: u32,
+    pub rgba8: Vec<u8>,
+    /// True for colour data (albedo) to be sampled through an sRGB format; false for linear data
+    /// (normal, roughness, specular).
+    pub srgb: bool,
+}
+
+/// Which sum-of-Gaussians profile a material uses, kept unresolved (the profiles module resolves it).
+#[derive(Clone, Debug, PartialEq)]
+pub enum GaussianSpec {
+    /// A named published set, e.g. "skin-deon-2007".
+    Preset(String),
+    /// A fit stored in a TOML file (path resolved against the scene folder).
+    File(PathBuf),
+    /// Fit on load to a diffusion model, e.g. `{ fit = "better-dipole", count = 6 }`.
+    Fit { model: String, count: u32 },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// Jensen 2001 preset name if the coefficients came from one.
+    pub preset: Option<String>,
+    /// Absorption coefficient per RGB channel, mm^-1, >= 0.
+    pub sigma_a: Vec3,
+    /// Reduced scattering coefficient per RGB channel, mm^-1, > 0.
+    pub sigma_s_prime: Vec3,
+    pub eta: f32,
+    /// Perceptual roughness, GGX alpha = roughness^2.
+    pub roughness: f32,
+    pub albedo: Vec3,
+    pub albedo_texture: Option<Arc<Texture>>,
+    pub normal_texture: Option<Arc<Texture>>,
+    pub roughness_texture: Option<Arc<Texture>>,
+    /// Specular intensity map (linear), e.g. the head scan's Map-SPEC.
+    pub specular_texture: Option<Arc<Texture>>,
+    pub gaussians: Option<GaussianSpec>,
+}
+
+impl Material {
+    /// A material from physical coefficients with default eta, roughness and albedo, no textures.
+    pub fn new(name: &str, sigma_a: Vec3, sigma_s_prime: Vec3) -> Self {
+        Material {
+            name: name.to_string(),
+            preset: None,
+            sigma_a,
+            sigma_s_prime,
+            eta: DEFAULT_ETA,
+            roughness: DEFAULT_ROUGHNESS,
+            albedo: Vec3::ONE,
+            albedo_texture: None,
+            normal_texture: None,
+            roughness_texture: None,
+            specular_texture: None,
+            gaussians: None,
+        }
+    }
+
+    /// A Jensen 2001 preset by name.
+    pub fn from_preset(name: &str, preset: &str) -> Option<Self> {
+        let c = crate::profiles::presets::jensen(preset)?;
+        let mut m = Material::new(name, c.sigma_a, c.sigma_s_prime);
+        m.preset = Some(preset.to_ascii_lowercase());
+        Some(m)
+    }
+
+    pub fn has_textures(&self) -> bool {
+        self.albedo_texture.is_some()
+            || self.normal_texture.is_some()
+            || self.roughness_texture.is_some()
+            || self.specular_texture.is_some()
+    }
+
+    /// Reduced albedo `alpha' = sigma_s' / (sigma_s' + sigma_a)` per channel.
+    pub fn reduced_albedo(&self) -> Vec3 {
+        self.sigma_s_prime / (self.sigma_s_prime + self.sigma_a)
+    }
+
+    /// Total diffuse reflectance R_d per channel (Jensen 2001 closed form) times `albedo`:
+    /// the Lambert colour of the no-SSS baseline.
+    pub fn diffuse_albedo(&self) -> Vec3 {
+        let a = self.reduced_albedo();
+        Vec3::new(
+            total_diffuse_reflectance_jensen(a.x, self.eta),
+            total_diffuse_reflectance_jensen(a.y, self.eta),
+            total_diffuse_reflectance_jensen(a.z, self.eta),
+        ) * self.albedo
+    }
+
+    /// Checks the numbers; the error names the field, the index and the fix.
+    pub fn validate(&self) -> Result<(), String> {
+        for (i, v) in self.sigma_a.to_array().iter().enumerate() {
+            if !v.is_finite() {
+                return Err(format!("sigma_a[{i}] = {v} is not a finite number; absorption coefficients are in mm^-1 and must be finite and >= 0"));
+            }
+            if *v < 0.0 {
+                return Err(format!("sigma_a[{i}] = {v} is negative; absorption coefficients are in mm^-1 and must be >= 0"));
+            }
+        }
+        for (i, v) in self.sigma_s_prime.to_array().iter().enumerate() {
+            if !v.is_finite() {
+                return Err(format!("sigma_s_prime[{i}] = {v} is not a finite number; reduced scattering coefficients are in mm^-1 and must be finite and > 0"));
+            }
+            if *v <= 0.0 {
+                return Err(format!("sigma_s_prime[{i}] = {v} must be > 0; reduced scattering coefficients are in mm^-1 (e.g. marble 2.19 2.62 3.00)"));
+            }
+        }
+        if !(self.eta.is_finite() && self.eta > 0.0) {
+            return Err(format!("eta = {} must be a finite index of refraction > 0 (typically 1.3 to 1.5)", self.eta));
+        }
+        if !(self.roughness > 0.0 && self.roughness <= 1.0) {
+            return Err(format!("roughness = {} must be a perceptual roughness in (0, 1]", self.roughness));
+        }
+        for (i, v) in self.albedo.to_array().iter().enumerate() {
+            if !(v.is_finite() && (0.0..=1.0).contains(v)) {
+                return Err(format!("albedo[{i}] = {v} must be in [0, 1]"));
+            }
+        }
+        if let Some(GaussianSpec::Fit { count, .. }) = &self.gaussians {
+            if !(1..=16).contains(count) {
+                return Err(format!("gaussians.count = {count} must be in 1..=16"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Decodes an image to RGBA8, downscaling (Triangle filter, aspect kept) so that neither side
+/// exceeds `max_size`.
+pub fn load_texture(path: &std::path::Path, srgb: bool, max_size: u32) -> Result<Texture, String> {
+    let img = image::ImageReader::open(path)
+        .map_err(|e| e.to_string())?
+        .with_guessed_format()
+        .map_err(|e| e.to_string())?
+        .decode()
+        .map_err(|e| e.to_string())?;
+    let max_size = max_size.max(1);
+    let img = if img.width() > max_size || img.height() > max_size {
+        let s = max_size as f64 / img.width().max(img.height()) as f64;
+        let (w, h) = (((img.width() as f64 * s).round() as u32).max(1), ((img.height() as f64 * s).round() as u32).max(1));
+        img.resize_exact(w, h, image::imageops::FilterType::Triangle)
+    } else {
+        img
+    };
+    let rgba = img.to_rgba8();
+    Ok(Texture { path: path.to_path_buf(), width: rgba.width(), height: rgba.height(), rgba8: rgba.into_raw(), srgb })
+}
