@@ -69,7 +69,7 @@ impl PassRunner {
     }
 
     /// Runs one pass: barriers, label + timestamps, record.
-    pub fn run<P: Pass>(&mut self, rec: &mut Recorder, pass: &P, io: &P::Io<'_>) -> VkResult<()> {
+    pub fn run<'a, P: Pass>(&mut self, rec: &mut Recorder, pass: &'a P, io: &P::Io<'a>) -> VkResult<()> {
         let accesses = pass.accesses(io);
         self.prepare(rec, &accesses);
         rec.begin_scope(&pass.name())?;

@@ -56,6 +56,7 @@ pub struct Context {
     messenger: vk::DebugUtilsMessengerEXT,
     /// Boxed so its address, given to the layer as user data, stays valid until the instance is gone.
     log_box: Box<ValidationLog>,
+    #[allow(dead_code)]
     pub(crate) physical_device: vk::PhysicalDevice,
     pub(crate) device: ash::Device,
     pub(crate) push_descriptor: ash::khr::push_descriptor::Device,
