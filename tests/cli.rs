@@ -1,0 +1,92 @@
+//! The `lucent` binary on good and broken input: broken scenes print one clear error and exit
+//! non-zero without a panic; the default render writes a PNG and an EXR.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn lucent() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_lucent"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn out_dir() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/output/cli");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `lucent render <fixture>` and returns stderr after checking the failure is clean.
+fn render_broken(fixture: &str) -> String {
+    let out = out_dir().join(format!("{fixture}.png"));
+    let _ = std::fs::remove_file(&out);
+    let o = lucent().args(["render", &format!("tests/fixtures/broken/{fixture}.toml"), "-o"]).arg(&out).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(1), "{fixture}: expected exit 1, got {:?}; stderr: {stderr}", o.status);
+    assert!(!stderr.contains("panicked"), "{fixture}: panicked: {stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{fixture}: expected one error line, got: {stderr}");
+    assert!(lines[0].starts_with("error: "), "{fixture}: {stderr}");
+    assert!(lines[0].contains(&format!("{fixture}.toml")), "{fixture}: error does not name the scene file: {stderr}");
+    assert!(!out.exists(), "{fixture}: no image may be written for a broken scene");
+    stderr
+}
+
+#[test]
+fn missing_mesh_is_a_clear_error() {
+    let e = render_broken("missing_mesh");
+    assert!(e.contains("mesh"), "{e}");
+}
+
+#[test]
+fn negative_sigma_a_is_a_clear_error() {
+    let e = render_broken("negative_sigma_a");
+    assert!(e.contains("sigma_a"), "{e}");
+}
+
+#[test]
+fn mesh_without_uvs_points_to_the_unwrap_tool() {
+    let e = render_broken("no_uvs");
+    assert!(e.contains("tools/unwrap.py"), "{e}");
+}
+
+#[test]
+fn unknown_key_is_a_clear_error() {
+    render_broken("unknown_key");
+}
+
+#[test]
+fn missing_scene_file_is_a_clear_error() {
+    let o = lucent().args(["render", "does/not/exist.toml", "-o", "tests/output/cli/never.png"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("does/not/exist.toml") && !stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn default_scene_renders_png_and_exr_with_validation() {
+    let png = out_dir().join("default.png");
+    let exr = out_dir().join("default.exr");
+    let _ = std::fs::remove_file(&png);
+    let _ = std::fs::remove_file(&exr);
+    let o = lucent()
+        .args(["render", "--validation", "--width", "160", "--height", "120", "-o"])
+        .arg(&png)
+        .arg("--exr")
+        .arg(&exr)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    for pass in ["shadow[0]", "surface", "tonemap"] {
+        assert!(stdout.contains(pass), "pass {pass} not timed: {stdout}");
+    }
+    let img = image::open(&png).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (160, 120));
+    let hdr = image::open(&exr).unwrap().to_rgba32f();
+    assert_eq!(hdr.dimensions(), (160, 120));
+    // Linear HDR: the lit sphere must be brighter than the background and all values finite.
+    assert!(hdr.pixels().all(|p| p.0.iter().all(|v| v.is_finite())));
+    let max = hdr.pixels().map(|p| p[0]).fold(0.0f32, f32::max);
+    assert!(max > 0.2, "EXR looks black: max red {max}");
+}
