@@ -180,7 +180,7 @@ fn spheres_scene_loads() {
     assert_eq!(skin.name, "skin");
     assert_eq!(skin.sigma_a, Vec3::new(0.032, 0.17, 0.48));
     assert_eq!(skin.gaussians, Some(lucent::scene::GaussianSpec::Preset("skin-deon-2007".into())));
-    assert!(s.lights.iter().all(|l| l.direction().map_or(true, |d| (d.length() - 1.0).abs() < 1e-5)));
+    assert!(s.lights.iter().all(|l| l.direction().is_none_or(|d| (d.length() - 1.0).abs() < 1e-5)));
     // The skin sphere sits at x = -25, radius 20.
     let b = s.objects[0].world_bounds();
     assert!((b.center() - Vec3::new(-25.0, 20.0, 0.0)).length() < 1e-3, "{b:?}");
@@ -458,4 +458,31 @@ fn diffuse_albedo_of_presets() {
     let mut tinted = skin.clone();
     tinted.albedo = Vec3::new(0.5, 1.0, 1.0);
     assert!((tinted.diffuse_albedo().x - 0.5 * rs.x).abs() < 1e-6);
+}
+
+#[test]
+fn nasty_obj_inputs_are_errors_not_panics() {
+    let dir = std::env::temp_dir().join(format!("lucent-scene-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases: &[(&str, &[u8])] = &[
+        ("zero_index", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n"),
+        ("out_of_range", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"),
+        ("negative_out_of_range", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -7 1 2\n"),
+        ("short_vertex", b"v 1\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
+        ("binary", &[0xff, 0xfe, 0x00, 0x81, b'\n', b'f', b' ', 0xc3]),
+        ("empty", b""),
+        ("infinite", b"v 1e39 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
+        ("bad_vt", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt nan 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"),
+    ];
+    for (name, bytes) in cases {
+        let path = dir.join(format!("{name}.obj"));
+        std::fs::write(&path, bytes).unwrap();
+        let r = std::panic::catch_unwind(|| lucent::scene::Mesh::load_obj(&path));
+        match r {
+            Err(_) => panic!("{name}: load_obj panicked"),
+            Ok(Ok(m)) => panic!("{name}: loaded {} triangles but should fail", m.triangle_count()),
+            Ok(Err(e)) => eprintln!("{name}: {}", e.0),
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

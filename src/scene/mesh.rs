@@ -84,7 +84,7 @@ impl Mesh {
         let mut uvs: Vec<[f32; 2]> = Vec::new();
         for model in &models {
             let m = &model.mesh;
-            if m.positions.len() % 3 != 0 {
+            if !m.positions.len().is_multiple_of(3) {
                 return Err(MeshProblem(format!("model \"{}\": truncated position list", model.name)));
             }
             let n = m.positions.len() / 3;
@@ -92,7 +92,7 @@ impl Mesh {
             if m.indices.is_empty() {
                 continue;
             }
-            if m.indices.len() % 3 != 0 {
+            if !m.indices.len().is_multiple_of(3) {
                 return Err(MeshProblem(format!("model \"{}\": index count is not a multiple of 3", model.name)));
             }
             let mut part = Mesh {
@@ -120,7 +120,7 @@ impl Mesh {
                 uvs.extend(m.texcoords.chunks_exact(2).map(|c| [c[0], c[1]]));
             } else {
                 all_uvs = false;
-                uvs.extend(std::iter::repeat([0.0, 0.0]).take(n));
+                uvs.extend(std::iter::repeat_n([0.0, 0.0], n));
             }
             part.validate_positions()?;
             if part.normals.is_empty() || !normals_usable(&part.normals) {
@@ -166,7 +166,7 @@ impl Mesh {
         if self.indices.is_empty() {
             return Err(MeshProblem("has no triangle faces".into()));
         }
-        if self.indices.len() % 3 != 0 {
+        if !self.indices.len().is_multiple_of(3) {
             return Err(MeshProblem("index count is not a multiple of 3".into()));
         }
         let n = self.positions.len();

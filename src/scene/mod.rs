@@ -56,6 +56,9 @@
 //! against the asset directory: [`LoadOptions::assets_dir`] (the CLI's `--assets DIR`), else the
 //! environment variable `LUCENT_ASSETS`, else `assets/` in the current directory.
 
+// SceneError carries the file, field and fix as strings; it is built once per failed load.
+#![allow(clippy::result_large_err)]
+
 pub mod camera;
 mod default_scene;
 pub mod error;

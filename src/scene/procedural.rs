@@ -277,10 +277,10 @@ fn faces_mesh(faces: &[Face]) -> Mesh {
         let c = f.corners;
         let n = (c[2] - c[0]).cross(c[3] - c[1]).normalize_or(Vec3::Y);
         let base = m.positions.len() as u32;
-        for k in 0..4 {
-            m.positions.push(c[k].into());
+        for (corner, local) in c.iter().zip(&f.local) {
+            m.positions.push((*corner).into());
             m.normals.push(n.into());
-            uvs.push((*off + f.local[k] * scale).into());
+            uvs.push((*off + *local * scale).into());
         }
         push_oriented(&mut m, [base, base + 1, base + 2]);
         push_oriented(&mut m, [base, base + 2, base + 3]);
