@@ -41,7 +41,7 @@ pub enum SceneError {
     /// A mesh has no UV set but the technique or a texture needs one.
     #[error(
         "{file}: object \"{object}\": mesh {} has no UV coordinates (no `vt` in the OBJ), but {reason} needs them; \
-         make a UV set with `.venv/bin/python tools/unwrap.py {} -o {}` and point `mesh` at the result",
+         make a UV set with `.venv/bin/python tools/unwrap.py {} {} --scale MM_PER_UNIT` and point `mesh` at the result",
         mesh.display(), mesh.display(), suggested.display()
     )]
     MissingUvs { file: String, object: String, mesh: PathBuf, suggested: PathBuf, reason: String },
