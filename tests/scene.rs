@@ -70,7 +70,7 @@ fn unknown_key_has_line_and_column() {
 fn textured_mesh_without_uvs_points_to_unwrap_tool() {
     let (e, msg) = broken("no_uvs.toml");
     assert!(matches!(e, SceneError::MissingUvs { .. }));
-    assert_has(&msg, &["object \"tri\"", "no_uvs.obj", "no UV coordinates", "material \"painted\"", "tools/unwrap.py", "-o", "no_uvs_uv.obj"]);
+    assert_has(&msg, &["object \"tri\"", "no_uvs.obj", "no UV coordinates", "material \"painted\"", "tools/unwrap.py", "no_uvs_uv.obj", "--scale"]);
 }
 
 #[test]
