@@ -31,9 +31,21 @@ fn main() {
             Some("comp") => shaderc::ShaderKind::Compute,
             _ => continue,
         };
-        let rel = path.strip_prefix(&root).unwrap().to_path_buf();
-        let source = std::fs::read_to_string(path).expect("read shader");
+        let mut rel = path.strip_prefix(&root).unwrap().to_path_buf();
+        let mut source = std::fs::read_to_string(path).expect("read shader");
         let mut options = shaderc::CompileOptions::new().unwrap();
+        // `// variant-of: base.frag MACRO ...` on the first line compiles `base.frag` (next to this
+        // file) with the macros defined, under this file's name.
+        if let Some(rest) = source.lines().next().and_then(|l| l.strip_prefix("// variant-of:")) {
+            let mut words = rest.split_whitespace();
+            let base = path.parent().unwrap().join(words.next().expect("variant-of needs a base file"));
+            for m in words {
+                options.add_macro_definition(m, Some("1"));
+            }
+            println!("cargo:rerun-if-changed={}", base.display());
+            source = std::fs::read_to_string(&base).unwrap_or_else(|e| panic!("{}: variant base {}: {e}", rel.display(), base.display()));
+            rel = base.strip_prefix(&root).unwrap().to_path_buf();
+        }
         options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         options.set_generate_debug_info();

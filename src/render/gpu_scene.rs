@@ -66,27 +66,38 @@ pub fn mip_count(w: u32, h: u32) -> u32 {
     32 - w.max(h).max(1).leading_zeros()
 }
 
-/// Uploads RGBA8 texels into a sampled image with a full mip chain, in SHADER_READ_ONLY_OPTIMAL.
-pub fn upload_rgba8(ctx: &Arc<Context>, frame: &mut Frame, width: u32, height: u32, srgb: bool, rgba: &[u8], name: &str) -> VkResult<Image> {
-    let format = if srgb { vk::raw::Format::R8G8B8A8_SRGB } else { vk::raw::Format::R8G8B8A8_UNORM };
-    let mut desc = ImageDesc::new_2d(
-        width,
-        height,
-        format,
-        vk::raw::ImageUsageFlags::SAMPLED | vk::raw::ImageUsageFlags::TRANSFER_DST | vk::raw::ImageUsageFlags::TRANSFER_SRC,
-    );
-    desc.mip_levels = mip_count(width, height);
+/// Uploads tightly packed texels into mip 0 of a new image and leaves it in
+/// SHADER_READ_ONLY_OPTIMAL, readable by any shader stage (mips generated when `desc` has them).
+pub fn upload_image(ctx: &Arc<Context>, frame: &mut Frame, mut desc: ImageDesc, data: &[u8], name: &str) -> VkResult<Image> {
+    desc.usage |= vk::raw::ImageUsageFlags::TRANSFER_DST;
+    if desc.mip_levels > 1 {
+        desc.usage |= vk::raw::ImageUsageFlags::TRANSFER_SRC;
+    }
     let image = Image::new(ctx, desc, name)?;
-    let staging = Buffer::with_data(ctx, rgba, vk::raw::BufferUsageFlags::TRANSFER_SRC, &format!("{name}.staging"))?;
+    let staging = Buffer::with_data(ctx, data, vk::raw::BufferUsageFlags::TRANSFER_SRC, &format!("{name}.staging"))?;
     let mut rec = frame.record()?;
-    let t = vk::transition(None, vk::Usage::TransferDst, false).expect("first use");
+    let (t, s) = vk::transition(None, vk::Usage::TransferDst, false);
+    let t = t.expect("first use");
     rec.image_barrier(&image, &t);
     rec.copy_buffer_to_image(&staging, &image);
-    rec.generate_mips_to_shader_read(&image);
+    if desc.mip_levels > 1 {
+        rec.generate_mips_to_shader_read(&image);
+    } else {
+        let t = vk::transition(Some(s), vk::Usage::SampledAny, true).0.expect("write then read");
+        rec.image_barrier(&image, &t);
+    }
     rec.finish()?;
     frame.submit_and_wait()?;
     drop(staging);
     Ok(image)
+}
+
+/// Uploads RGBA8 texels into a sampled image with a full mip chain, in SHADER_READ_ONLY_OPTIMAL.
+pub fn upload_rgba8(ctx: &Arc<Context>, frame: &mut Frame, width: u32, height: u32, srgb: bool, rgba: &[u8], name: &str) -> VkResult<Image> {
+    let format = if srgb { vk::raw::Format::R8G8B8A8_SRGB } else { vk::raw::Format::R8G8B8A8_UNORM };
+    let mut desc = ImageDesc::new_2d(width, height, format, vk::raw::ImageUsageFlags::SAMPLED);
+    desc.mip_levels = mip_count(width, height);
+    upload_image(ctx, frame, desc, rgba, name)
 }
 
 fn upload_texture(ctx: &Arc<Context>, frame: &mut Frame, t: &Texture, name: &str) -> VkResult<Image> {

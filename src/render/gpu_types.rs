@@ -39,6 +39,28 @@ pub struct SurfacePush {
     pub flags: [u32; 4],
 }
 
+pub const MAX_GAUSSIANS: usize = 8;
+
+/// `TsdParams` in glsl/common/tsd.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct TsdUniforms {
+    /// rgb: weight of Gaussian i; a: its variance (mm^2).
+    pub weights: [[f32; 4]; MAX_GAUSSIANS],
+    /// x: level count; y: pre-scatter albedo mix.
+    pub params: [f32; 4],
+}
+
+/// Push constants of tsd_blur.comp.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct BlurPush {
+    pub direction: [f32; 2],
+    pub sigma_mm: f32,
+    pub stretch_correction: f32,
+    pub uniform_mm_per_texel: f32,
+}
+
 /// Interleaved vertex: position, normal, uv, tangent (48 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -61,5 +83,6 @@ mod tests {
         assert_eq!(std::mem::size_of::<SurfacePush>(), 112);
         assert!(std::mem::size_of::<SurfacePush>() <= 128, "push constants must fit the guaranteed 128 bytes");
         assert_eq!(std::mem::size_of::<Vertex>(), 48);
+        assert_eq!(std::mem::size_of::<TsdUniforms>(), 16 * (MAX_GAUSSIANS + 1));
     }
 }

@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use crate::vk::{self, Image, Recorder, Usage, VkResult};
+use crate::vk::{self, Image, ImageState, Recorder, Usage, VkResult};
 
 /// One declared use of an image by a pass.
 pub struct Access<'a> {
@@ -39,7 +39,7 @@ pub trait Pass {
 /// Tracks the last usage of every image across passes of one recording.
 #[derive(Default)]
 pub struct PassRunner {
-    state: HashMap<vk::raw::Image, Usage>,
+    state: HashMap<vk::raw::Image, ImageState>,
 }
 
 impl PassRunner {
@@ -54,17 +54,18 @@ impl PassRunner {
 
     /// Declares that `image` is already in the layout of `usage` (e.g. uploaded textures).
     pub fn assume(&mut self, image: &Image, usage: Usage) {
-        self.state.insert(image.handle(), usage);
+        self.state.insert(image.handle(), ImageState { usage, last_write: None, readers: usage.scope().stage });
     }
 
     /// Emits barriers for the accesses.
     pub fn prepare(&mut self, rec: &mut Recorder, accesses: &[Access]) {
         for a in accesses {
             let prev = self.state.get(&a.image.handle()).copied();
-            if let Some(t) = vk::transition(prev, a.usage, a.preserve && prev.is_some()) {
+            let (t, next) = vk::transition(prev, a.usage, a.preserve && prev.is_some());
+            if let Some(t) = t {
                 rec.image_barrier(a.image, &t);
             }
-            self.state.insert(a.image.handle(), a.usage);
+            self.state.insert(a.image.handle(), next);
         }
     }
 

@@ -9,6 +9,7 @@ pub mod graph;
 pub mod lights;
 pub mod output;
 pub mod passes;
+pub mod tsd;
 
 use std::sync::Arc;
 
@@ -22,19 +23,24 @@ use graph::PassRunner;
 use passes::copy::{ReadbackIo, ReadbackPass};
 use passes::shadow::{dummy_shadow, ClearDepthPass, ShadowPass, ShadowPipeline};
 use passes::surface::{SurfaceIo, SurfacePass, DEPTH_FORMAT, HDR_FORMAT};
+use passes::surface::ShadingInputs;
 use passes::tonemap::{TonemapIo, TonemapPass, LDR_FORMAT};
+use passes::tsd::TsdPipelines;
+use tsd::{TsdMaps, TsdSamplers, TsdSettings};
 
-/// Rendering technique. Only the baseline exists so far.
+/// Rendering technique.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Technique {
     /// Lambert + GGX without subsurface scattering: the reference every technique is compared with.
     Baseline,
+    /// Texture-space diffusion (d'Eon et al. 2007) for objects whose material has Gaussians.
+    Tsd,
 }
 
 impl Technique {
     /// Whether meshes need UVs for this technique.
     pub fn needs_uvs(self) -> bool {
-        false
+        matches!(self, Technique::Tsd)
     }
 }
 
@@ -46,12 +52,29 @@ pub struct RenderOptions {
     /// Uniform ambient radiance (linear RGB), so that shadowed areas are not pitch black.
     pub ambient: Vec3,
     pub technique: Technique,
+    pub tsd: TsdSettings,
 }
 
 impl RenderOptions {
     pub fn for_scene(scene: &Scene) -> Self {
-        RenderOptions { width: scene.width, height: scene.height, exposure: 1.0, ambient: Vec3::new(0.02, 0.022, 0.028), technique: Technique::Baseline }
+        RenderOptions {
+            width: scene.width,
+            height: scene.height,
+            exposure: 1.0,
+            ambient: Vec3::new(0.02, 0.022, 0.028),
+            technique: Technique::Baseline,
+            tsd: TsdSettings::default(),
+        }
     }
+}
+
+/// Which TSD map `Renderer::read_tsd_map` reads.
+#[derive(Clone, Copy, Debug)]
+pub enum TsdMapKind {
+    Level(usize),
+    StretchLevel(usize),
+    Dilated,
+    Raw,
 }
 
 /// A rendered frame read back to the host.
@@ -98,8 +121,11 @@ pub struct Renderer {
     shadows: Vec<ShadowPass>,
     dummy_shadow: Image,
     uniforms: Buffer,
+    tsd_maps: Vec<TsdMaps>,
+    tsd_pipelines: Option<TsdPipelines>,
     shadow_sampler: Sampler,
     linear_sampler: Sampler,
+    nearest_sampler: Sampler,
     scene: GpuScene,
     frame_data: FrameUniforms,
     camera: crate::scene::Camera,
@@ -135,8 +161,24 @@ impl Renderer {
             MemoryLocation::CpuToGpu,
             "frame.uniforms",
         )?;
-        Ok(Renderer {
-            frame: Frame::new(ctx, 16, "frame")?,
+        let mut tsd_maps = Vec::new();
+        if options.technique == Technique::Tsd {
+            let mut upload = Frame::new(ctx, 1, "tsd.upload")?;
+            for (i, obj) in scene.objects.iter().enumerate() {
+                let mat = &scene.materials[obj.material];
+                let gaussians = tsd::resolve_gaussians(mat).map_err(VkError::Other)?;
+                if let Some(g) = gaussians {
+                    tsd_maps.push(TsdMaps::new(ctx, &mut upload, i, obj, mat, g, &options.tsd)?);
+                }
+            }
+            if tsd_maps.is_empty() {
+                log::warn!("--technique tsd: no material names `gaussians`, so every object uses the baseline shading");
+            }
+        }
+        let tsd_pipelines = if tsd_maps.is_empty() { None } else { Some(TsdPipelines::new(ctx)?) };
+        let max_scopes = 16 + tsd_maps.iter().map(|m| 4 + 4 * m.gaussians.len() as u32).sum::<u32>();
+        let mut r = Renderer {
+            frame: Frame::new(ctx, max_scopes, "frame")?,
             runner: PassRunner::new(),
             targets: Targets::new(ctx, options.width, options.height)?,
             surface: SurfacePass::new(ctx)?,
@@ -144,14 +186,41 @@ impl Renderer {
             shadows,
             dummy_shadow: dummy_shadow(ctx)?,
             uniforms,
+            tsd_maps,
+            tsd_pipelines,
             shadow_sampler: Sampler::new(ctx, SamplerKind::ShadowCompare, "shadow.sampler")?,
             linear_sampler: Sampler::new(ctx, SamplerKind::LinearClamp, "linear.sampler")?,
+            nearest_sampler: Sampler::new(ctx, SamplerKind::NearestClamp, "nearest.sampler")?,
             scene: gpu_scene,
             frame_data,
             camera: scene.camera.clone(),
             options,
             ctx: ctx.clone(),
-        })
+        };
+        r.record_geometry_maps()?;
+        Ok(r)
+    }
+
+    /// Maps that depend only on geometry (TSD stretch), recorded once after upload.
+    fn record_geometry_maps(&mut self) -> VkResult<()> {
+        if self.tsd_pipelines.is_none() {
+            return Ok(());
+        }
+        self.update_uniforms()?;
+        let pipelines = self.tsd_pipelines.as_ref().unwrap();
+        let mut rec = self.frame.record()?;
+        let shading = ShadingInputs {
+            scene: &self.scene,
+            uniforms: &self.uniforms,
+            shadow_maps: [&self.dummy_shadow; MAX_LIGHTS],
+            shadow_sampler: &self.shadow_sampler,
+        };
+        let samplers = TsdSamplers { linear: &self.linear_sampler, nearest: &self.nearest_sampler };
+        for m in &self.tsd_maps {
+            m.record_stretch(&mut self.runner, &mut rec, pipelines, &shading, &samplers)?;
+        }
+        rec.finish()?;
+        self.frame.submit_and_wait()
     }
 
     /// Recreates the size-dependent targets.
@@ -183,7 +252,6 @@ impl Renderer {
 
     /// Records the frame's passes in order.
     fn record_frame(&mut self) -> VkResult<()> {
-        self.runner.reset();
         let mut rec = self.frame.record()?;
         let runner = &mut self.runner;
         runner.run(&mut rec, &ClearDepthPass { image: &self.dummy_shadow }, &())?;
@@ -195,14 +263,16 @@ impl Renderer {
             shadow_maps[s.light_index] = &s.depth;
         }
         let t = &self.targets;
-        let surface_io = SurfaceIo {
-            scene: &self.scene,
-            uniforms: &self.uniforms,
-            shadow_maps,
-            shadow_sampler: &self.shadow_sampler,
-            hdr: &t.hdr,
-            depth: &t.depth,
-        };
+        let shading = ShadingInputs { scene: &self.scene, uniforms: &self.uniforms, shadow_maps, shadow_sampler: &self.shadow_sampler };
+        let samplers = TsdSamplers { linear: &self.linear_sampler, nearest: &self.nearest_sampler };
+        let mut tsd_per_draw: Vec<Option<&TsdMaps>> = vec![None; self.scene.draws.len()];
+        if let Some(pipelines) = &self.tsd_pipelines {
+            for m in &self.tsd_maps {
+                m.record_irradiance(runner, &mut rec, pipelines, &shading, &samplers, self.options.tsd.reference_copy)?;
+                tsd_per_draw[m.object] = Some(m);
+            }
+        }
+        let surface_io = SurfaceIo { shading, tsd: tsd_per_draw, level_sampler: &self.linear_sampler, hdr: &t.hdr, depth: &t.depth };
         runner.run(&mut rec, &self.surface, &surface_io)?;
         runner.run(&mut rec, &self.tonemap, &TonemapIo { hdr: &t.hdr, ldr: &t.ldr, sampler: &self.linear_sampler })?;
         runner.run(&mut rec, &ReadbackPass, &ReadbackIo { copies: vec![(&t.ldr, &t.ldr_readback), (&t.hdr, &t.hdr_readback)] })?;
@@ -221,6 +291,32 @@ impl Renderer {
         let hdr_half: &[u16] = bytemuck::cast_slice(&self.targets.hdr_readback.mapped()?[..px * 8]);
         let hdr_rgba32f = hdr_half.iter().map(|h| half::f16::from_bits(*h).to_f32()).collect();
         Ok(RenderedImage { width: w, height: h, ldr_rgba8, hdr_rgba32f, timings })
+    }
+
+    /// Reads back one TSD map of the `index`-th TSD object as RGBA f32 (for tests and debugging):
+    /// `level` < gaussian count selects a blurred irradiance level; `MapKind` picks others.
+    pub fn read_tsd_map(&mut self, index: usize, kind: TsdMapKind) -> VkResult<(u32, Vec<f32>)> {
+        let m = self.tsd_maps.get(index).ok_or_else(|| VkError::Other(format!("no TSD object #{index}")))?;
+        let img = match kind {
+            TsdMapKind::Level(l) => m.levels.get(l),
+            TsdMapKind::StretchLevel(l) => m.stretch_levels.get(l),
+            TsdMapKind::Dilated => Some(&m.dilated),
+            TsdMapKind::Raw => Some(&m.raw),
+        }
+        .ok_or_else(|| VkError::Other(format!("no such map {kind:?}")))?;
+        let res = m.res;
+        let buf = Buffer::new(&self.ctx, res as u64 * res as u64 * 8, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu, "readback.tsd")?;
+        let mut rec = self.frame.record()?;
+        self.runner.run(&mut rec, &ReadbackPass, &ReadbackIo { copies: vec![(img, &buf)] })?;
+        rec.finish()?;
+        self.frame.submit_and_wait()?;
+        let half: &[u16] = bytemuck::cast_slice(buf.mapped()?);
+        Ok((res, half.iter().map(|h| half::f16::from_bits(*h).to_f32()).collect()))
+    }
+
+    /// Number of objects rendered with texture-space diffusion.
+    pub fn tsd_object_count(&self) -> usize {
+        self.tsd_maps.len()
     }
 
     pub fn context(&self) -> &Arc<Context> {

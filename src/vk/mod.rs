@@ -16,7 +16,7 @@ pub use context::{Context, ContextOptions, DeviceInfo, ValidationLog};
 pub use error::{VkError, VkResult};
 pub use image::{Image, ImageDesc, Sampler, SamplerKind};
 pub use pipeline::{BindingKind, GraphicsDesc, Pipeline, PipelineLayout, VertexAttr};
-pub use sync::{transition, Transition, Usage};
+pub use sync::{transition, ImageState, Transition, Usage};
 
 /// SPIR-V of every shader in `glsl/`, compiled by build.rs.
 pub mod shaders {

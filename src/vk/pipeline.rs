@@ -114,9 +114,10 @@ impl Drop for ShaderModule<'_> {
     }
 }
 
-/// A vertex attribute: location = index, format, byte offset in the single interleaved binding.
+/// A vertex attribute: shader location, format, byte offset in the single interleaved binding.
 #[derive(Clone, Copy, Debug)]
 pub struct VertexAttr {
+    pub location: u32,
     pub format: vk::Format,
     pub offset: u32,
 }
@@ -161,8 +162,7 @@ impl Pipeline {
         let attrs: Vec<_> = d
             .attributes
             .iter()
-            .enumerate()
-            .map(|(i, a)| vk::VertexInputAttributeDescription { location: i as u32, binding: 0, format: a.format, offset: a.offset })
+            .map(|a| vk::VertexInputAttributeDescription { location: a.location, binding: 0, format: a.format, offset: a.offset })
             .collect();
         let mut vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
         if d.vertex_stride > 0 {

@@ -2,6 +2,7 @@
 //! reads and writes in `accesses`, and records its commands in `record`.
 
 pub mod copy;
+pub mod tsd;
 pub mod shadow;
 pub mod surface;
 pub mod tonemap;
@@ -15,10 +16,10 @@ pub fn vertex_attributes() -> (u32, Vec<VertexAttr>) {
     (
         stride,
         vec![
-            VertexAttr { format: raw::Format::R32G32B32_SFLOAT, offset: 0 },
-            VertexAttr { format: raw::Format::R32G32B32_SFLOAT, offset: 12 },
-            VertexAttr { format: raw::Format::R32G32_SFLOAT, offset: 24 },
-            VertexAttr { format: raw::Format::R32G32B32A32_SFLOAT, offset: 32 },
+            VertexAttr { location: 0, format: raw::Format::R32G32B32_SFLOAT, offset: 0 },
+            VertexAttr { location: 1, format: raw::Format::R32G32B32_SFLOAT, offset: 12 },
+            VertexAttr { location: 2, format: raw::Format::R32G32_SFLOAT, offset: 24 },
+            VertexAttr { location: 3, format: raw::Format::R32G32B32A32_SFLOAT, offset: 32 },
         ],
     )
 }

@@ -1,70 +1,119 @@
-//! Baseline surface pass: Lambert diffuse + GGX specular, shadow-mapped, no subsurface scattering.
-//! Reads: frame uniforms, shadow maps (SampledFragment), material textures.
-//! Writes: the linear HDR colour target (ColorAttachment) and the depth target.
+//! Surface pass from the camera. Baseline: Lambert diffuse + GGX specular, shadow-mapped, no
+//! subsurface scattering. With texture-space diffusion, objects that have TSD maps are drawn with
+//! the `tsd_final` pipeline, whose diffuse term is the weighted sum of their blurred irradiance
+//! levels; other objects keep the baseline shading.
+//! Reads: frame uniforms, shadow maps (SampledFragment), material textures, TSD levels
+//! (SampledFragment). Writes: the linear HDR colour target and the depth target.
 
 use std::sync::Arc;
 
 use super::vertex_attributes;
-use crate::render::gpu_scene::GpuScene;
-use crate::render::gpu_types::MAX_LIGHTS;
+use crate::render::gpu_scene::{GpuMaterial, GpuScene};
+use crate::render::gpu_types::{SurfacePush, MAX_GAUSSIANS, MAX_LIGHTS};
 use crate::render::graph::{Access, Pass};
+use crate::render::tsd::TsdMaps;
 use crate::vk::{raw, shaders, BindingKind, Buffer, Context, Descriptor, GraphicsDesc, Image, Pipeline, PipelineLayout, Recorder, Sampler, Usage, VkResult};
 
 pub const HDR_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
 pub const DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
 
-pub struct SurfacePass {
-    pipeline: Pipeline,
-    pub clear_color: [f32; 4],
-}
+/// Bindings 0..=5 shared by every pass that shades a material: frame uniforms, albedo, normal,
+/// roughness and specular textures, shadow maps.
+pub const MATERIAL_BINDINGS: [BindingKind; 6] = [
+    BindingKind::Uniform,
+    BindingKind::Sampled { count: 1 },
+    BindingKind::Sampled { count: 1 },
+    BindingKind::Sampled { count: 1 },
+    BindingKind::Sampled { count: 1 },
+    BindingKind::Sampled { count: MAX_LIGHTS as u32 },
+];
 
-pub struct SurfaceIo<'a> {
+/// What material shading reads besides the material itself.
+pub struct ShadingInputs<'a> {
     pub scene: &'a GpuScene,
     pub uniforms: &'a Buffer,
     /// One per light slot (a cleared dummy where a light has no shadow map).
     pub shadow_maps: [&'a Image; MAX_LIGHTS],
     pub shadow_sampler: &'a Sampler,
+}
+
+impl<'a> ShadingInputs<'a> {
+    /// Descriptors for MATERIAL_BINDINGS.
+    pub fn descriptors(&self, mat: &'a GpuMaterial) -> Vec<Descriptor<'a>> {
+        let s = self.scene;
+        vec![
+            Descriptor::Uniform(self.uniforms),
+            Descriptor::Sampled(mat.albedo.as_ref().unwrap_or(&s.defaults.white), &s.material_sampler),
+            Descriptor::Sampled(mat.normal.as_ref().unwrap_or(&s.defaults.flat_normal), &s.material_sampler),
+            Descriptor::Sampled(mat.roughness.as_ref().unwrap_or(&s.defaults.white), &s.material_sampler),
+            Descriptor::Sampled(mat.specular.as_ref().unwrap_or(&s.defaults.white), &s.material_sampler),
+            Descriptor::SampledArray(self.shadow_maps.iter().map(|i| (*i, self.shadow_sampler)).collect()),
+        ]
+    }
+
+    pub fn accesses(&self) -> Vec<Access<'a>> {
+        self.shadow_maps.iter().map(|s| Access::read(s, Usage::SampledFragment)).collect()
+    }
+}
+
+pub fn material_layout(ctx: &Arc<Context>, extra: &[BindingKind], name: &str) -> VkResult<Arc<PipelineLayout>> {
+    let mut bindings = MATERIAL_BINDINGS.to_vec();
+    bindings.extend_from_slice(extra);
+    Ok(Arc::new(PipelineLayout::new(
+        ctx,
+        raw::ShaderStageFlags::VERTEX | raw::ShaderStageFlags::FRAGMENT,
+        &bindings,
+        std::mem::size_of::<SurfacePush>() as u32,
+        name,
+    )?))
+}
+
+pub struct SurfacePass {
+    baseline: Pipeline,
+    tsd: Pipeline,
+    pub clear_color: [f32; 4],
+}
+
+pub struct SurfaceIo<'a> {
+    pub shading: ShadingInputs<'a>,
+    /// Per draw: the object's TSD maps when it is rendered with texture-space diffusion.
+    pub tsd: Vec<Option<&'a TsdMaps>>,
+    pub level_sampler: &'a Sampler,
     pub hdr: &'a Image,
     pub depth: &'a Image,
 }
 
+fn camera_pipeline(ctx: &Arc<Context>, layout: &Arc<PipelineLayout>, name: &str, frag: &[u8]) -> VkResult<Pipeline> {
+    let (stride, attrs) = vertex_attributes();
+    Pipeline::graphics(
+        ctx,
+        layout,
+        &GraphicsDesc {
+            name,
+            vertex_spv: shaders::SURFACE_VERT,
+            fragment_spv: Some(frag),
+            vertex_stride: stride,
+            attributes: attrs,
+            color_formats: vec![HDR_FORMAT],
+            depth_format: Some(DEPTH_FORMAT),
+            cull: raw::CullModeFlags::NONE,
+            depth_test: true,
+            depth_write: true,
+            depth_bias: None,
+            additive_blend: false,
+        },
+    )
+}
+
 impl SurfacePass {
     pub fn new(ctx: &Arc<Context>) -> VkResult<Self> {
-        let bindings = [
-            BindingKind::Uniform,
-            BindingKind::Sampled { count: 1 },
-            BindingKind::Sampled { count: 1 },
-            BindingKind::Sampled { count: 1 },
-            BindingKind::Sampled { count: 1 },
-            BindingKind::Sampled { count: MAX_LIGHTS as u32 },
-        ];
-        let layout = Arc::new(PipelineLayout::new(
-            ctx,
-            raw::ShaderStageFlags::VERTEX | raw::ShaderStageFlags::FRAGMENT,
-            &bindings,
-            std::mem::size_of::<crate::render::gpu_types::SurfacePush>() as u32,
-            "surface.layout",
-        )?);
-        let (stride, attrs) = vertex_attributes();
-        let pipeline = Pipeline::graphics(
-            ctx,
-            &layout,
-            &GraphicsDesc {
-                name: "surface.pipeline",
-                vertex_spv: shaders::SURFACE_VERT,
-                fragment_spv: Some(shaders::SURFACE_FRAG),
-                vertex_stride: stride,
-                attributes: attrs,
-                color_formats: vec![HDR_FORMAT],
-                depth_format: Some(DEPTH_FORMAT),
-                cull: raw::CullModeFlags::NONE,
-                depth_test: true,
-                depth_write: true,
-                depth_bias: None,
-                additive_blend: false,
-            },
-        )?;
-        Ok(SurfacePass { pipeline, clear_color: [0.018, 0.02, 0.026, 1.0] })
+        let base_layout = material_layout(ctx, &[], "surface.layout")?;
+        let tsd_layout = material_layout(ctx, &[BindingKind::Sampled { count: MAX_GAUSSIANS as u32 }, BindingKind::Uniform], "tsd_final.layout")?;
+        Ok(SurfacePass {
+            baseline: camera_pipeline(ctx, &base_layout, "surface.pipeline", shaders::SURFACE_FRAG)?,
+            tsd: camera_pipeline(ctx, &tsd_layout, "tsd_final.pipeline", shaders::TSD_FINAL_FRAG)?,
+            clear_color: [0.018, 0.02, 0.026, 1.0],
+        })
     }
 }
 
@@ -76,7 +125,10 @@ impl Pass for SurfacePass {
     }
 
     fn accesses<'a>(&'a self, io: &SurfaceIo<'a>) -> Vec<Access<'a>> {
-        let mut v: Vec<Access> = io.shadow_maps.iter().map(|s| Access::read(s, Usage::SampledFragment)).collect();
+        let mut v = io.shading.accesses();
+        for maps in io.tsd.iter().flatten() {
+            v.extend(maps.levels.iter().map(|l| Access::read(l, Usage::SampledFragment)));
+        }
         v.push(Access::write(io.hdr, Usage::ColorAttachment));
         v.push(Access::write(io.depth, Usage::DepthAttachment));
         v
@@ -84,24 +136,26 @@ impl Pass for SurfacePass {
 
     fn record(&self, rec: &mut Recorder, io: &SurfaceIo) {
         rec.begin_rendering(&[(io.hdr, Some(self.clear_color))], Some((io.depth, Some(1.0))));
-        let p = &self.pipeline;
-        rec.bind_pipeline(p);
-        let s = io.scene;
-        for d in &s.draws {
+        let s = io.shading.scene;
+        for (di, d) in s.draws.iter().enumerate() {
             let m = &s.meshes[d.mesh];
             let mat = &s.materials[d.material];
-            rec.push_descriptors(
-                p,
-                &[
-                    Descriptor::Uniform(io.uniforms),
-                    Descriptor::Sampled(mat.albedo.as_ref().unwrap_or(&s.defaults.white), &s.material_sampler),
-                    Descriptor::Sampled(mat.normal.as_ref().unwrap_or(&s.defaults.flat_normal), &s.material_sampler),
-                    Descriptor::Sampled(mat.roughness.as_ref().unwrap_or(&s.defaults.white), &s.material_sampler),
-                    Descriptor::Sampled(mat.specular.as_ref().unwrap_or(&s.defaults.white), &s.material_sampler),
-                    Descriptor::SampledArray(io.shadow_maps.iter().map(|i| (*i, io.shadow_sampler)).collect()),
-                ],
-            );
-            rec.push_constants(p, bytemuck::bytes_of(&mat.push(d.model)));
+            let mut desc = io.shading.descriptors(mat);
+            let (p, push) = match io.tsd.get(di).copied().flatten() {
+                Some(maps) => {
+                    let mut levels: Vec<(&Image, &Sampler)> = maps.levels.iter().map(|l| (l, io.level_sampler)).collect();
+                    while levels.len() < MAX_GAUSSIANS {
+                        levels.push(levels[0]);
+                    }
+                    desc.push(Descriptor::SampledArray(levels));
+                    desc.push(Descriptor::Uniform(&maps.uniforms));
+                    (&self.tsd, maps.push(mat, d.model))
+                }
+                None => (&self.baseline, mat.push(d.model)),
+            };
+            rec.bind_pipeline(p);
+            rec.push_descriptors(p, &desc);
+            rec.push_constants(p, bytemuck::bytes_of(&push));
             rec.bind_vertex_buffer(&m.vertices);
             rec.bind_index_buffer(&m.indices);
             rec.draw_indexed(m.index_count);

@@ -1,0 +1,54 @@
+// Material inputs shared by the surface passes: push constants, textures, normal mapping.
+// Needs the albedo/normal/roughness/specular samplers declared before inclusion.
+#ifndef LUCENT_MATERIAL_GLSL
+#define LUCENT_MATERIAL_GLSL
+
+layout(push_constant) uniform Push {
+    mat4 model;
+    vec4 albedo;   // rgb: albedo factor
+    vec4 params;   // x: roughness, y: eta, z: specular scale, w: pre-scatter albedo mix (TSD)
+    uvec4 flags;   // x: albedo tex, y: normal tex, z: roughness tex, w: specular tex
+} pc;
+
+struct SurfacePoint {
+    vec3 n;
+    vec3 albedo;
+    float roughness;
+    float spec_scale;
+};
+
+SurfacePoint surface_point(vec3 world, vec3 normal, vec2 uv_obj, vec4 tangent, bool front_facing) {
+    // OBJ convention: v = 0 at the bottom row, so flip for Vulkan's top-left texture origin.
+    vec2 uv = vec2(uv_obj.x, 1.0 - uv_obj.y);
+    SurfacePoint s;
+    vec3 n = normalize(normal);
+    if (!front_facing) {
+        n = -n;
+    }
+    if (pc.flags.y != 0u) {
+        vec3 t = tangent.xyz - n * dot(n, tangent.xyz);
+        if (dot(t, t) > 1e-12) {
+            t = normalize(t);
+            vec3 b = cross(n, t) * (tangent.w < 0.0 ? -1.0 : 1.0);
+            vec3 tn = texture(normal_tex, uv).xyz * 2.0 - 1.0;
+            n = normalize(t * tn.x + b * tn.y + n * tn.z);
+        }
+    }
+    s.n = n;
+    s.albedo = pc.albedo.rgb;
+    if (pc.flags.x != 0u) {
+        s.albedo *= texture(albedo_tex, uv).rgb;
+    }
+    s.roughness = pc.params.x;
+    if (pc.flags.z != 0u) {
+        s.roughness *= texture(roughness_tex, uv).g;
+    }
+    s.roughness = clamp(s.roughness, 0.02, 1.0);
+    s.spec_scale = pc.params.z;
+    if (pc.flags.w != 0u) {
+        s.spec_scale *= texture(specular_tex, uv).r;
+    }
+    return s;
+}
+
+#endif

@@ -1,0 +1,207 @@
+//! Texture-space diffusion passes (d'Eon, Luebke and Enderton 2007), one object's maps each:
+//!
+//! - `tsd.stretch[o]`: UV-space raster of mm-per-texel along u and v (once, at load);
+//! - `tsd.irradiance[o]`: UV-space raster of transmitted irradiance;
+//! - `tsd.dilate[o]` / `tsd.stretch_dilate[o]`: fill chart gutters from the nearest chart texel;
+//! - `tsd.blur[o].L.u` / `.v`: separable Gaussian blur of level L-1 into level L;
+//! - `tsd.copy[o]`: a plain copy of one map, the bandwidth reference for the blurs (bench only).
+//!
+//! Each pass declares its reads and writes in `accesses`.
+
+use std::sync::Arc;
+
+use super::surface::{material_layout, ShadingInputs};
+use super::vertex_attributes;
+use crate::render::gpu_types::BlurPush;
+use crate::render::graph::{Access, Pass};
+use crate::render::tsd::{TsdMaps, MAP_FORMAT};
+use crate::vk::{raw, shaders, BindingKind, Context, Descriptor, GraphicsDesc, Image, Pipeline, PipelineLayout, Recorder, Sampler, Usage, VkResult};
+
+/// Pipelines shared by every object's TSD passes.
+pub struct TsdPipelines {
+    stretch: Pipeline,
+    irradiance: Pipeline,
+    dilate: Pipeline,
+    blur: Pipeline,
+    copy: Pipeline,
+}
+
+fn uv_pipeline(ctx: &Arc<Context>, layout: &Arc<PipelineLayout>, name: &str, vert: &[u8], frag: &[u8]) -> VkResult<Pipeline> {
+    let (stride, mut attrs) = vertex_attributes();
+    if std::ptr::eq(vert, shaders::TSD_STRETCH_VERT) {
+        // The stretch shader reads only position and uv.
+        attrs.retain(|a| a.location == 0 || a.location == 2);
+    }
+    Pipeline::graphics(
+        ctx,
+        layout,
+        &GraphicsDesc {
+            name,
+            vertex_spv: vert,
+            fragment_spv: Some(frag),
+            vertex_stride: stride,
+            attributes: attrs,
+            color_formats: vec![MAP_FORMAT],
+            depth_format: None,
+            cull: raw::CullModeFlags::NONE,
+            depth_test: false,
+            depth_write: false,
+            depth_bias: None,
+            additive_blend: false,
+        },
+    )
+}
+
+fn compute(ctx: &Arc<Context>, bindings: &[BindingKind], push: u32, spv: &[u8], name: &str) -> VkResult<Pipeline> {
+    let layout = Arc::new(PipelineLayout::new(ctx, raw::ShaderStageFlags::COMPUTE, bindings, push, &format!("{name}.layout"))?);
+    Pipeline::compute(ctx, &layout, spv, name)
+}
+
+impl TsdPipelines {
+    pub fn new(ctx: &Arc<Context>) -> VkResult<Self> {
+        let material = material_layout(ctx, &[], "tsd_uv.layout")?;
+        let s1 = BindingKind::Sampled { count: 1 };
+        Ok(TsdPipelines {
+            stretch: uv_pipeline(ctx, &material, "tsd_stretch.pipeline", shaders::TSD_STRETCH_VERT, shaders::TSD_STRETCH_FRAG)?,
+            irradiance: uv_pipeline(ctx, &material, "tsd_irradiance.pipeline", shaders::TSD_UV_VERT, shaders::TSD_IRRADIANCE_FRAG)?,
+            dilate: compute(ctx, &[s1, s1, BindingKind::StorageImage], 0, shaders::TSD_DILATE_COMP, "tsd_dilate.pipeline")?,
+            blur: compute(ctx, &[s1, s1, BindingKind::StorageImage], std::mem::size_of::<BlurPush>() as u32, shaders::TSD_BLUR_COMP, "tsd_blur.pipeline")?,
+            copy: compute(ctx, &[s1, BindingKind::StorageImage], 0, shaders::TSD_COPY_COMP, "tsd_copy.pipeline")?,
+        })
+    }
+}
+
+fn dispatch_over(rec: &mut Recorder, img: &Image) {
+    let e = img.extent();
+    rec.dispatch(e.width.div_ceil(8), e.height.div_ceil(8), 1);
+}
+
+/// What a UV-space raster of one object reads.
+pub struct UvIo<'a> {
+    pub shading: &'a ShadingInputs<'a>,
+    pub maps: &'a TsdMaps,
+}
+
+/// Rasterises one object in UV space into its `raw` map, with the stretch or irradiance shader.
+pub struct UvRasterPass<'p> {
+    pub pipelines: &'p TsdPipelines,
+    pub object: usize,
+    pub irradiance: bool,
+}
+
+impl Pass for UvRasterPass<'_> {
+    type Io<'a> = UvIo<'a>;
+
+    fn name(&self) -> String {
+        format!("tsd.{}[{}]", if self.irradiance { "irradiance" } else { "stretch" }, self.object)
+    }
+
+    fn accesses<'a>(&'a self, io: &UvIo<'a>) -> Vec<Access<'a>> {
+        let mut v = if self.irradiance { io.shading.accesses() } else { vec![] };
+        v.push(Access::write(&io.maps.raw, Usage::ColorAttachment));
+        v
+    }
+
+    fn record(&self, rec: &mut Recorder, io: &UvIo) {
+        let s = io.shading.scene;
+        let d = &s.draws[self.object];
+        let m = &s.meshes[d.mesh];
+        let mat = &s.materials[d.material];
+        let p = if self.irradiance { &self.pipelines.irradiance } else { &self.pipelines.stretch };
+        rec.begin_rendering(&[(&io.maps.raw, Some([0.0; 4]))], None);
+        rec.bind_pipeline(p);
+        rec.push_descriptors(p, &io.shading.descriptors(mat));
+        rec.push_constants(p, bytemuck::bytes_of(&io.maps.push(mat, d.model)));
+        rec.bind_vertex_buffer(&m.vertices);
+        rec.bind_index_buffer(&m.indices);
+        rec.draw_indexed(m.index_count);
+        rec.end_rendering();
+    }
+}
+
+/// Reads and writes of a compute pass over one object's maps.
+pub struct MapIo<'a> {
+    pub src: &'a Image,
+    pub dst: &'a Image,
+    /// Blur: the stretch map for tap spacing. Dilate: the nearest-texel map.
+    pub aux: Option<&'a Image>,
+    pub sampler: &'a Sampler,
+    pub nearest_sampler: &'a Sampler,
+}
+
+/// `raw` -> dilated map, filling gutters from the nearest chart texel.
+pub struct DilatePass<'p> {
+    pub pipelines: &'p TsdPipelines,
+    pub name: String,
+}
+
+impl Pass for DilatePass<'_> {
+    type Io<'a> = MapIo<'a>;
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+    fn accesses<'a>(&'a self, io: &MapIo<'a>) -> Vec<Access<'a>> {
+        vec![Access::read(io.src, Usage::SampledCompute), Access::write(io.dst, Usage::StorageWriteCompute)]
+    }
+    fn record(&self, rec: &mut Recorder, io: &MapIo) {
+        let p = &self.pipelines.dilate;
+        let nearest = io.aux.expect("dilate needs the nearest-texel map");
+        rec.bind_pipeline(p);
+        rec.push_descriptors(p, &[Descriptor::Sampled(io.src, io.nearest_sampler), Descriptor::Sampled(nearest, io.nearest_sampler), Descriptor::StorageImage(io.dst)]);
+        dispatch_over(rec, io.dst);
+    }
+}
+
+/// One direction of one Gaussian blur.
+pub struct BlurPass<'p> {
+    pub pipelines: &'p TsdPipelines,
+    pub name: String,
+    pub push: BlurPush,
+}
+
+impl Pass for BlurPass<'_> {
+    type Io<'a> = MapIo<'a>;
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+    fn accesses<'a>(&'a self, io: &MapIo<'a>) -> Vec<Access<'a>> {
+        let mut v = vec![Access::read(io.src, Usage::SampledCompute)];
+        if let Some(s) = io.aux {
+            if s.handle() != io.src.handle() {
+                v.push(Access::read(s, Usage::SampledCompute));
+            }
+        }
+        v.push(Access::write(io.dst, Usage::StorageWriteCompute));
+        v
+    }
+    fn record(&self, rec: &mut Recorder, io: &MapIo) {
+        let p = &self.pipelines.blur;
+        let stretch = io.aux.expect("blur needs a stretch map");
+        rec.bind_pipeline(p);
+        rec.push_descriptors(p, &[Descriptor::Sampled(io.src, io.sampler), Descriptor::Sampled(stretch, io.sampler), Descriptor::StorageImage(io.dst)]);
+        rec.push_constants(p, bytemuck::bytes_of(&self.push));
+        dispatch_over(rec, io.dst);
+    }
+}
+
+/// A plain copy of a map: the bandwidth reference for the blur passes.
+pub struct CopyPass<'p> {
+    pub pipelines: &'p TsdPipelines,
+    pub name: String,
+}
+
+impl Pass for CopyPass<'_> {
+    type Io<'a> = MapIo<'a>;
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+    fn accesses<'a>(&'a self, io: &MapIo<'a>) -> Vec<Access<'a>> {
+        vec![Access::read(io.src, Usage::SampledCompute), Access::write(io.dst, Usage::StorageWriteCompute)]
+    }
+    fn record(&self, rec: &mut Recorder, io: &MapIo) {
+        let p = &self.pipelines.copy;
+        rec.bind_pipeline(p);
+        rec.push_descriptors(p, &[Descriptor::Sampled(io.src, io.nearest_sampler), Descriptor::StorageImage(io.dst)]);
+        dispatch_over(rec, io.dst);
+    }
+}

@@ -1,0 +1,107 @@
+//! CPU side of texture-space maps: which texels of a UV atlas are covered by triangles, and for
+//! every texel in the gutter, the nearest covered texel (so charts can be dilated into their
+//! gutters and blurs never pull in empty texels).
+//!
+//! Map coordinates: texel (x, y) covers t = ((x + 0.5) / res, (y + 0.5) / res) with
+//! t = (u, 1 - v): row 0 is v = 1, matching how textures are sampled (see surface.frag).
+
+use std::collections::VecDeque;
+
+/// Marks texels whose centre lies inside a UV triangle (top-left fill rule not needed: shared
+/// edges may mark a texel twice, which is harmless for coverage).
+pub fn coverage(uvs: &[[f32; 2]], indices: &[u32], res: u32) -> Vec<bool> {
+    let n = res as usize;
+    let mut covered = vec![false; n * n];
+    let to_t = |uv: [f32; 2]| [uv[0] * res as f32, (1.0 - uv[1]) * res as f32];
+    for tri in indices.chunks_exact(3) {
+        let a = to_t(uvs[tri[0] as usize]);
+        let b = to_t(uvs[tri[1] as usize]);
+        let c = to_t(uvs[tri[2] as usize]);
+        let area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+        if area.abs() < 1e-12 {
+            continue;
+        }
+        let x0 = a[0].min(b[0]).min(c[0]).floor().max(0.0) as usize;
+        let x1 = (a[0].max(b[0]).max(c[0]).ceil() as usize).min(n);
+        let y0 = a[1].min(b[1]).min(c[1]).floor().max(0.0) as usize;
+        let y1 = (a[1].max(b[1]).max(c[1]).ceil() as usize).min(n);
+        let edge = |p: [f32; 2], q: [f32; 2], x: f32, y: f32| (q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0]);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
+                let (e0, e1, e2) = (edge(a, b, px, py), edge(b, c, px, py), edge(c, a, px, py));
+                let inside = if area > 0.0 { e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0 } else { e0 <= 0.0 && e1 <= 0.0 && e2 <= 0.0 };
+                if inside {
+                    covered[y * n + x] = true;
+                }
+            }
+        }
+    }
+    covered
+}
+
+/// For each texel, the index (y * res + x) of the nearest covered texel by breadth-first search
+/// over the 8-neighbourhood (covered texels map to themselves). Texels farther than `max_dist`
+/// steps from any chart, or all texels when nothing is covered, map to `u32::MAX`.
+pub fn nearest_covered(covered: &[bool], res: u32, max_dist: u32) -> Vec<u32> {
+    let n = res as usize;
+    let mut src = vec![u32::MAX; n * n];
+    let mut dist = vec![u32::MAX; n * n];
+    let mut queue = VecDeque::new();
+    for (i, c) in covered.iter().enumerate() {
+        if *c {
+            src[i] = i as u32;
+            dist[i] = 0;
+            queue.push_back(i);
+        }
+    }
+    while let Some(i) = queue.pop_front() {
+        let d = dist[i];
+        if d >= max_dist {
+            continue;
+        }
+        let (x, y) = ((i % n) as i64, (i / n) as i64);
+        for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)] {
+            let (nx, ny) = (x + dx, y + dy);
+            if nx < 0 || ny < 0 || nx >= n as i64 || ny >= n as i64 {
+                continue;
+            }
+            let j = ny as usize * n + nx as usize;
+            if dist[j] == u32::MAX {
+                dist[j] = d + 1;
+                src[j] = src[i];
+                queue.push_back(j);
+            }
+        }
+    }
+    src
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_square_covers_half_the_texels() {
+        // Triangle (0,0) (1,0) (0,1) in uv covers the lower-left half: in map rows (v flipped)
+        // that is the bottom-left triangle of the image.
+        let cov = coverage(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], &[0, 1, 2], 64);
+        let count = cov.iter().filter(|c| **c).count();
+        assert!((count as i64 - 64 * 64 / 2).abs() <= 64, "{count}");
+        assert!(cov[63 * 64], "bottom-left texel (row 63, uv v ~ 0) is covered");
+        assert!(!cov[63], "top-right texel is not covered");
+    }
+
+    #[test]
+    fn gutter_texels_point_to_the_nearest_chart_texel() {
+        let res = 16;
+        let mut cov = vec![false; 256];
+        cov[5 * 16 + 5] = true;
+        cov[5 * 16 + 12] = true;
+        let m = nearest_covered(&cov, res, 4);
+        assert_eq!(m[5 * 16 + 5], 5 * 16 + 5);
+        assert_eq!(m[5 * 16 + 7], 5 * 16 + 5, "two steps right of the first chart");
+        assert_eq!(m[5 * 16 + 10], 5 * 16 + 12);
+        assert_eq!(m[15 * 16], u32::MAX, "farther than max_dist stays empty");
+    }
+}
