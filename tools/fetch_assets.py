@@ -12,10 +12,13 @@ manifest). The credits for the pack are written to assets/CREDITS.md (the
 same text as CREDITS.md at the repository root).
 
 Download mode: files with a ``url`` come from the original public source (raw
-files at a pinned commit). The OBJ/MTL conversions (``derived_from``) and the
-SOURCE.md notes (``mirror_only``) exist only in the project mirror; download
-mode reports them as such and they need ``--from``. Only the standard library
-is used, so this runs with any python3 >= 3.11.
+files at a pinned commit). The OBJ/MTL conversions (``derived_from``) are then
+written from the installed originals with the manifest's ``converter`` (and in
+mirror mode when the mirror lacks them); they are byte-identical to the
+mirror's files, so their checksums are verified too. The SOURCE.md notes
+(``mirror_only``) exist only in the project mirror; download mode skips them.
+Only the standard library is used, except that deriving an OBJ needs numpy
+(tools/gltf_obj.py, imported only then; the .venv has it).
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 MANIFEST = HERE / "assets.toml"
 TIMEOUT_S = 60
+CONVERTERS = {"gltf-obj": ("mtllib", "material", "flip_v"), "text": ("text",)}
 
 
 class ManifestError(Exception):
@@ -55,6 +59,21 @@ def load_manifest(path: Path = MANIFEST) -> list[dict]:
                 raise ManifestError(f"{path}: asset {a['name']}: file entry without path/sha256")
             if Path(f["path"]).is_absolute() or ".." in Path(f["path"]).parts:
                 raise ManifestError(f"{path}: asset {a['name']}: unsafe path {f['path']!r}")
+        paths = {f["path"] for f in a["file"]}
+        for f in a["file"]:
+            if "derived_from" not in f:
+                continue
+            where = f"{path}: asset {a['name']}: {f['path']}"
+            srcs = f["derived_from"]
+            if not (isinstance(srcs, list) and srcs and all(s in paths and s != f["path"] for s in srcs)):
+                raise ManifestError(f"{where}: derived_from must list other files of the asset")
+            if any("derived_from" in g for g in a["file"] if g["path"] in srcs):
+                raise ManifestError(f"{where}: derived_from must name original (not derived) files")
+            if f.get("converter") not in CONVERTERS:
+                raise ManifestError(f"{where}: converter must be one of {sorted(CONVERTERS)}")
+            for key in CONVERTERS[f["converter"]]:
+                if key not in f:
+                    raise ManifestError(f"{where}: converter {f['converter']!r} needs {key!r}")
     return assets
 
 
@@ -105,6 +124,36 @@ def download(url: str, dest: Path) -> None:
     os.replace(tmp, dest)
 
 
+class DeriveError(Exception):
+    pass
+
+
+def derive(asset_dir: Path, f: dict, dest: Path) -> None:
+    """Write the derived file `f` to `dest` from its sources in asset_dir (installed, verified)."""
+    if f["converter"] == "text":
+        data = f["text"].encode("utf-8")
+    else:  # "gltf-obj"
+        if str(HERE) not in sys.path:
+            sys.path.insert(0, str(HERE))
+        try:
+            import gltf_obj
+        except ImportError as exc:
+            raise DeriveError(f"the gltf-obj converter needs numpy ({exc}); "
+                              f"run this with .venv/bin/python") from None
+        src = asset_dir / f["derived_from"][0]
+        try:
+            mesh = gltf_obj.read_mesh(src)
+        except (gltf_obj.GltfError, OSError, ValueError, KeyError, IndexError, TypeError) as exc:
+            raise DeriveError(f"cannot read {src.name}: {type(exc).__name__}: {exc}") from None
+        data = gltf_obj.obj_text(mesh, file_name=Path(f["path"]).name, source_name=src.name,
+                                 mtllib=f["mtllib"], material=f["material"],
+                                 flip_v=bool(f["flip_v"]), comment=f.get("comment", "")).encode("ascii")
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = dest.with_name(dest.name + ".part")
+    tmp.write_bytes(data)
+    os.replace(tmp, dest)
+
+
 def run(dest_root: Path, mirror: Path | None, assets: list[dict], only: set[str] | None,
         log=print) -> int:
     """Install; return the number of problems (0 = success)."""
@@ -113,16 +162,19 @@ def run(dest_root: Path, mirror: Path | None, assets: list[dict], only: set[str]
     for a in assets:
         if only and a["name"] not in only:
             continue
-        for f in a["file"]:
+        # Originals first: derived files are written from the installed originals.
+        for f in sorted(a["file"], key=lambda f: "derived_from" in f):
             rel = Path(a["name"]) / f["path"]
             dest = dest_root / rel
             name = f"{a['name']}/{f['path']}"
             if dest.is_file() and sha256_of(dest) == f["sha256"]:
                 skipped += 1
                 continue
-            if mirror is not None:
+            in_mirror = mirror is not None and (mirror / rel).is_file()
+            if mirror is not None and (in_mirror or "derived_from" not in f):
+                how = "copying"
                 src = mirror / rel
-                if not src.is_file():
+                if not in_mirror:
                     log(f"fetch_assets: error: {name}: missing in mirror {mirror}")
                     problems += 1
                     continue
@@ -132,7 +184,23 @@ def run(dest_root: Path, mirror: Path | None, assets: list[dict], only: set[str]
                     problems += 1
                     continue
                 install_file(src, dest)
+            elif "derived_from" in f:  # download mode, or not in the mirror
+                how = f"deriving with converter {f['converter']!r}"
+                sha = {g["path"]: g["sha256"] for g in a["file"]}
+                bad = [s for s in f["derived_from"]
+                       if not ((dest_root / a["name"] / s).is_file()
+                               and sha256_of(dest_root / a["name"] / s) == sha[s])]
+                try:
+                    if bad:
+                        raise DeriveError(f"{', '.join(bad)} not installed (see above)")
+                    derive(dest_root / a["name"], f, dest)
+                except DeriveError as exc:
+                    log(f"fetch_assets: error: {name}: cannot derive it from "
+                        f"{', '.join(f['derived_from'])}: {exc}")
+                    problems += 1
+                    continue
             elif "url" in f:
+                how = "download"
                 try:
                     download(f["url"], dest)
                 except (urllib.error.URLError, OSError, TimeoutError) as exc:
@@ -140,16 +208,11 @@ def run(dest_root: Path, mirror: Path | None, assets: list[dict], only: set[str]
                     log(f"fetch_assets: error: {name}: download failed from {f['url']}: {reason}")
                     problems += 1
                     continue
-            elif "derived_from" in f:
-                log(f"fetch_assets: error: {name}: mirror-only file (derived by this project from "
-                    f"{f['derived_from']}); install it with --from MIRROR_DIR")
-                problems += 1
-                continue
             else:
                 log(f"fetch_assets: note: {name}: provenance notes, only in the project mirror; skipped")
                 continue
             if sha256_of(dest) != f["sha256"]:
-                log(f"fetch_assets: error: {name}: checksum mismatch after install")
+                log(f"fetch_assets: error: {name}: checksum mismatch after {how}")
                 dest.unlink()
                 problems += 1
                 continue
