@@ -12,7 +12,9 @@ purpose: it always flips V on import.
 
 Node transforms: a pure translation of the mesh node is baked into the positions (and noted in
 the header). Any rotation/scale/matrix other than identity within float32 rounding (1e-6) is an
-error, so a changed source cannot silently produce a differently oriented mesh.
+error, so a changed source cannot silently produce a differently oriented mesh. (The Lee
+Perry-Smith node has scale (1, 1.0000001, 1.0000001), one float32 step from 1: it is treated as
+identity, as the mirror's conversion did.)
 """
 
 from __future__ import annotations
