@@ -47,7 +47,7 @@ pub fn gpu_lights(lights: &[Light], centre: Vec3, radius: f32) -> Vec<(GpuLight,
         .iter()
         .take(MAX_LIGHTS)
         .map(|l| {
-            let m = shadow_matrix(l, centre, radius);
+            let m = if l.cast_shadows { shadow_matrix(l, centre, radius) } else { None };
             let radiance = Vec3::from(l.color) * l.intensity;
             let (pos, ty, dir, cos_outer, cos_inner) = match &l.kind {
                 LightKind::Directional { direction } => (Vec3::ZERO, LIGHT_DIRECTIONAL, Vec3::from(*direction).normalize(), -1.0, -1.0),
@@ -79,7 +79,7 @@ mod tests {
     use super::*;
 
     fn light(kind: LightKind) -> Light {
-        Light { kind, color: [1.0, 1.0, 1.0].into(), intensity: 1.0, shadow_map_size: 512 }
+        Light { kind, color: [1.0, 1.0, 1.0].into(), intensity: 1.0, shadow_map_size: 512, cast_shadows: true }
     }
 
     fn ndc(m: Mat4, p: Vec3) -> Vec3 {
