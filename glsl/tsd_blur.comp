@@ -15,6 +15,10 @@ layout(push_constant) uniform Push {
 } pc;
 
 const float W[7] = float[](0.006, 0.061, 0.242, 0.383, 0.242, 0.061, 0.006);
+// The 7 published weights at unit spacing have variance sum(W k^2) / sum(W) = 1.07892, not 1;
+// spacing the taps by sigma / sqrt(1.07892) makes the discrete kernel's variance exactly sigma^2,
+// so successive blurs add variances as the chain assumes.
+const float TAP_SPACING = 0.962731;
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
@@ -26,7 +30,7 @@ void main() {
     vec2 t = (vec2(p) + 0.5) * inv;
     vec2 s = texture(stretch, t).xy;
     float mm_per_texel = pc.stretch_correction > 0.5 ? dot(s, pc.direction) : pc.uniform_mm_per_texel;
-    vec2 step_t = mm_per_texel > 1e-8 ? pc.direction * (pc.sigma_mm / mm_per_texel) * inv : vec2(0.0);
+    vec2 step_t = mm_per_texel > 1e-8 ? pc.direction * (TAP_SPACING * pc.sigma_mm / mm_per_texel) * inv : vec2(0.0);
     vec4 sum = vec4(0.0);
     float wsum = 0.0;
     for (int i = 0; i < 7; i++) {

@@ -37,6 +37,8 @@ pub enum GaussianSpec {
     File(PathBuf),
     /// Fit on load to a diffusion model, e.g. `{ fit = "better-dipole", count = 6 }`.
     Fit { model: String, count: u32 },
+    /// Given directly (scenes built in code, e.g. tests).
+    Inline(Vec<crate::profiles::presets::Gaussian>),
 }
 
 #[derive(Clone, Debug, PartialEq)]

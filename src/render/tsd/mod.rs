@@ -269,6 +269,7 @@ pub fn resolve_gaussians(material: &Material) -> Result<Option<Vec<Gaussian>>, S
     match &material.gaussians {
         None => Ok(None),
         Some(GaussianSpec::Preset(name)) if name == "skin-deon-2007" => Ok(Some(crate::profiles::presets::skin_deon_2007())),
+        Some(GaussianSpec::Inline(g)) => Ok(Some(g.clone())),
         Some(other) => Err(format!("material {:?}: gaussians {other:?} is not supported yet", material.name)),
     }
 }
