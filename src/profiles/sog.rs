@@ -417,9 +417,9 @@ fn nelder_mead(f: impl Fn(&[f64]) -> f64, x0: &[f64], step: f64, max_evals: usiz
 #[serde(deny_unknown_fields)]
 pub struct GaussianEntry {
     /// mm^2
-    pub variance: f32,
+    pub variance: f64,
     /// RGB
-    pub weight: [f32; 3],
+    pub weight: [f64; 3],
 }
 
 /// A fit file: `[[gaussian]]` tables plus optional provenance.
@@ -430,7 +430,7 @@ pub struct FitFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub material: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rms_error: Option<f32>,
+    pub rms_error: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cache_key: Option<String>,
     pub gaussian: Vec<GaussianEntry>,
@@ -439,7 +439,10 @@ pub struct FitFile {
 impl FitFile {
     pub fn from_gaussians(g: &[Gaussian]) -> Self {
         FitFile {
-            gaussian: g.iter().map(|g| GaussianEntry { variance: g.variance, weight: g.weight.to_array() }).collect(),
+            gaussian: g
+                .iter()
+                .map(|g| GaussianEntry { variance: short(g.variance), weight: g.weight.to_array().map(short) })
+                .collect(),
             ..Default::default()
         }
     }
@@ -458,7 +461,7 @@ impl FitFile {
                 if e.weight.iter().any(|w| !w.is_finite() || *w < 0.0) {
                     bail!("Gaussian weights must be finite and non-negative, got {:?}", e.weight);
                 }
-                Ok(Gaussian { variance: e.variance, weight: Vec3::from(e.weight) })
+                Ok(Gaussian { variance: e.variance as f32, weight: Vec3::from(e.weight.map(|w| w as f32)) })
             })
             .collect()
     }
@@ -482,6 +485,12 @@ impl FitFile {
         }
         std::fs::write(path, self.to_toml()?).with_context(|| format!("cannot write {}", path.display()))
     }
+}
+
+/// The f64 whose shortest decimal form is the f32's (so files show `0.0064`, not
+/// `0.006399999838322401`, and read back to the same f32).
+fn short(v: f32) -> f64 {
+    format!("{v}").parse().unwrap_or(v as f64)
 }
 
 // ---------------------------------------------------------------- scene specs
@@ -610,7 +619,7 @@ pub fn fit_cached(model: &str, count: usize, m: &Material, cache: &Path) -> Resu
     let f = fit(t.as_ref(), count)?;
     let mut file = FitFile::from_gaussians(&f.gaussians);
     file.model = Some(model.to_string());
-    file.rms_error = Some(f.rms_error);
+    file.rms_error = Some(short(f.rms_error));
     file.cache_key = Some(key);
     // A cache that cannot be written is not an error: the fit is still returned.
     if let Err(e) = file.save(&path) {
