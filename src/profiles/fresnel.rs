@@ -43,6 +43,26 @@ pub fn f_dr(eta: f64) -> f64 {
 /// angle where the integrand has a kink; accurate to ~1e-9). `2 C_1` is the diffuse internal
 /// reflectance that `f_dr` approximates.
 pub fn moment(i: i32, eta: f64) -> f64 {
+    // Profiles evaluate this for every radius: remember the last few (i, eta) per thread.
+    thread_local! {
+        static CACHE: std::cell::RefCell<Vec<(i32, u64, f64)>> = const { std::cell::RefCell::new(Vec::new()) };
+    }
+    let key = eta.to_bits();
+    if let Some(v) = CACHE.with(|c| c.borrow().iter().find(|e| e.0 == i && e.1 == key).map(|e| e.2)) {
+        return v;
+    }
+    let v = moment_uncached(i, eta);
+    CACHE.with(|c| {
+        let mut c = c.borrow_mut();
+        if c.len() >= 16 {
+            c.remove(0);
+        }
+        c.push((i, key, v));
+    });
+    v
+}
+
+fn moment_uncached(i: i32, eta: f64) -> f64 {
     let f = |mu: f64| internal(mu, eta) * mu.powi(i);
     let mu_c = if eta > 1.0 { (1.0 - 1.0 / (eta * eta)).sqrt() } else { 0.0 };
     // Below mu_c the reflectance is exactly 1.
