@@ -159,9 +159,9 @@ fn monte_carlo_is_deterministic_across_thread_counts() {
 
 // ------------------------------------------------------------------ models vs Monte Carlo
 
-/// Materials where diffusion theory applies; only their channels with alpha' >= 0.95 are
-/// tested. Lower albedos (skin1 G/B, ketchup G/B, chicken1 G/B) are far outside diffusion's
-/// range (errors of 50 % to 7000 %) and are only reported in the error table.
+/// Materials where diffusion theory applies; their channels with alpha' >= 0.8 are tested.
+/// Lower albedos (skin1 B, ketchup, chicken1 G/B) are far outside diffusion's range (errors of
+/// 60 % to 7000 %) and are only reported in the error table.
 const DIFFUSIVE: &[&str] = &["marble", "skin1", "skin2", "apple"];
 
 fn reference(m: &Material) -> McResult {
@@ -170,23 +170,32 @@ fn reference(m: &Material) -> McResult {
     simulate(m, &McConfig { photons: 40_000, r_max: 25.0, bins: 250, seed: 11, ..Default::default() }).unwrap()
 }
 
-/// Tolerances per model: (R_d relative error interval, r R(r) shape error bound).
+/// Tolerances per model and albedo band: (R_d relative error interval, r R(r) shape bound).
 ///
 /// Against the multiple-scattering tally every diffusion model overestimates R_d: the
 /// dipole's source at one mean free path carries the energy of the first scattering too, so
 /// for alpha' -> 1 the models sit ~8-10 % above MC multiple scattering (and within ~1-3 % of
-/// MC multiple + single). Observed (see the error table): dipole +8..+19 %, better dipole and
-/// Burley (which takes the better dipole's R_d as its albedo) +9..+15 %; the intervals add
-/// ~5 % margin. A dropped factor of 2 in a prefactor moves R_d by -50 % or +100 % and fails.
+/// MC multiple + single); the excess grows as the albedo drops. Burley takes the better
+/// dipole's R_d as its albedo, so its R_d error is the better dipole's.
 ///
-/// Shape (relative L2 error of r R(r) over the radii holding 5-95 % of the MC energy):
-/// observed dipole 23-40 %, better dipole 16-24 %, Burley 54-79 % (the searchlight fit with
-/// l = 1/sigma_t' is much narrower than the diffusion tail at high albedo).
-fn tolerances(model: Model) -> ((f32, f32), f32) {
-    match model {
-        Model::Dipole => ((0.0, 0.25), 0.45),
-        Model::BetterDipole => ((0.03, 0.20), 0.30),
-        Model::Burley => ((0.03, 0.20), 0.90),
+/// Observed (40k photons here; 100k in the error table agree to < 1 %):
+/// * alpha' >= 0.95 (marble, skin1 R, skin2 R/G, apple): R_d dipole +8..+19 %, better
+///   +9..+15 %; shape dipole 23-40 %, better 16-25 %, Burley 54-79 % (the searchlight fit with
+///   l = 1/sigma_t' is much narrower than the diffusion tail at high albedo).
+/// * 0.8 <= alpha' < 0.95 (skin1 G 0.84, skin2 B 0.93): R_d dipole +27..+51 %, better
+///   +18..+29 %; shape dipole 48-74 %, better 30-40 %, Burley 98-99 %. The better dipole's
+///   Grosjean diffusion coefficient is what keeps it closer here.
+/// The bounds add ~5 % margin (more where MC noise is larger). A dropped factor of 2 in a
+/// prefactor moves R_d by -50 % or +100 % and fails; see also the mutation notes in the report.
+fn tolerances(model: Model, albedo: f32) -> ((f32, f32), f32) {
+    let high = albedo >= 0.95;
+    match (model, high) {
+        (Model::Dipole, true) => ((0.0, 0.25), 0.45),
+        (Model::BetterDipole, true) => ((0.03, 0.20), 0.30),
+        (Model::Burley, true) => ((0.03, 0.20), 0.90),
+        (Model::Dipole, false) => ((0.20, 0.58), 0.80),
+        (Model::BetterDipole, false) => ((0.12, 0.34), 0.45),
+        (Model::Burley, false) => ((0.12, 0.34), 1.05),
     }
 }
 
@@ -198,11 +207,12 @@ fn analytic_models_match_monte_carlo_on_jensen_materials() {
         let mc = reference(&m);
         for model in Model::ALL {
             let cmp = compare(&AnalyticProfile::new(model, m), model.total(&m), &mc);
-            let ((lo, hi), shape_tol) = tolerances(model);
             for c in 0..3 {
-                if m.albedo_prime()[c] < 0.95 {
+                let albedo = m.albedo_prime()[c];
+                if albedo < 0.8 {
                     continue;
                 }
+                let ((lo, hi), shape_tol) = tolerances(model, albedo);
                 let e = cmp.total_rel_error[c];
                 let s = cmp.shape_error[c];
                 if !(lo..=hi).contains(&e) || s > shape_tol {
