@@ -1,1 +1,3 @@
 //! Application edge: CLI commands.
+
+pub mod profile_cmd;
