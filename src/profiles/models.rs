@@ -208,6 +208,10 @@ pub fn better_dipole_total_channel(ch: &Channel) -> f64 {
 /// reflectance of the material (so Burley reproduces that energy and differs only in shape),
 /// the length is the mean free path `l = 1 / sigma_t'`, and the searchlight fit
 /// `s = 1.85 - A + 7 |A - 0.8|^3` gives `d = l / s`.
+///
+/// Known limitation (see `docs/physics/model-vs-mc.md`): at high albedo this `d` is far
+/// narrower than the diffusion tail `e^(-sigma_tr r)` (relative L2 error of r R(r) against
+/// Monte Carlo 55-80 % for the Jensen materials, against 16-25 % for the better dipole).
 pub fn burley(m: &Material, r_mm: f32) -> Vec3 {
     Model::Burley.profile(m, r_mm)
 }
