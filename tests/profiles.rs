@@ -107,6 +107,7 @@ fn monte_carlo_matches_exact_half_space_albedo() {
     let w = [0.99f64, 0.8, 0.3];
     let m = Material::new(Vec3::new(0.01, 0.2, 0.7), Vec3::new(0.99, 0.8, 0.3), 1.0).unwrap();
     let mc = simulate(&m, &McConfig { photons: 60_000, r_max: 10.0, bins: 10, seed: 7, ..Default::default() }).unwrap();
+    #[allow(clippy::needless_range_loop)]
     for c in 0..3 {
         let exact = 1.0 - h_function(w[c], 1.0) * (1.0 - w[c]).sqrt();
         let total = (mc.total_multiple[c] + mc.total_single[c]) as f64;
@@ -185,6 +186,7 @@ fn reference(m: &Material) -> McResult {
 /// * 0.8 <= alpha' < 0.95 (skin1 G 0.84, skin2 B 0.93): R_d dipole +27..+51 %, better
 ///   +18..+29 %; shape dipole 48-74 %, better 30-40 %, Burley 98-99 %. The better dipole's
 ///   Grosjean diffusion coefficient is what keeps it closer here.
+///
 /// The bounds add ~5 % margin (more where MC noise is larger). A dropped factor of 2 in a
 /// prefactor moves R_d by -50 % or +100 % and fails; see also the mutation notes in the report.
 fn tolerances(model: Model, albedo: f32) -> ((f32, f32), f32) {

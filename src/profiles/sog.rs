@@ -396,9 +396,10 @@ fn nelder_mead(f: impl Fn(&[f64]) -> f64, x0: &[f64], step: f64, max_evals: usiz
                 simplex[n] = xc;
                 vals[n] = fc;
             } else {
+                let best = simplex[0].clone();
                 for i in 1..=n {
-                    for d in 0..n {
-                        simplex[i][d] = simplex[0][d] + 0.5 * (simplex[i][d] - simplex[0][d]);
+                    for (x, b) in simplex[i].iter_mut().zip(&best) {
+                        *x = b + 0.5 * (*x - b);
                     }
                     vals[i] = f(&simplex[i]);
                 }
