@@ -363,3 +363,23 @@ fn fit_files_presets_and_load_time_cache() {
     assert!(sog::resolve_in(&GaussianSpec::Fit { fit: "magic".into(), count: 3 }, &m, &dir, &cache).is_err());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn henyey_greenstein_walk_obeys_the_similarity_relation() {
+    // With sigma_s = sigma_s' / (1 - g), a forward-scattering medium has nearly the same total
+    // R_d as the isotropic reduced medium once light is diffuse (the similarity relation
+    // behind reduced coefficients). Skin2 red (alpha' 0.988), g = 0.8. Single scattering is
+    // not similar (forward scattering rarely turns back in one event; that energy comes out
+    // after more events instead), so compare single + multiple. MC noise at 20k photons is
+    // ~0.3 %; the residual similarity error is a few %; allow 5 %.
+    let m = mat("skin2");
+    let base = McConfig { photons: 20_000, r_max: 10.0, bins: 10, seed: 9, ..Default::default() };
+    let iso = simulate(&m, &base).unwrap();
+    let hg = simulate(&m, &McConfig { g: 0.8, ..base.clone() }).unwrap();
+    let back = simulate(&m, &McConfig { g: -0.8, ..base }).unwrap();
+    let total = |r: &McResult| r.total_multiple.x + r.total_single.x;
+    let rel = total(&hg) / total(&iso) - 1.0;
+    assert!(rel.abs() < 0.05, "HG g=0.8 total {} vs isotropic {}", total(&hg), total(&iso));
+    // Backward scattering sends more light straight back: clearly more single scattering.
+    assert!(back.total_single.x > 1.3 * hg.total_single.x);
+}
