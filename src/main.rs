@@ -6,10 +6,13 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Render(args) => lucent::app::headless::run(args),
+        Command::Profile(args) => lucent::app::profile_cmd::run_profile(args),
+        Command::Fit(args) => lucent::app::profile_cmd::run_fit(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
+            // One line, no backtrace.
             eprintln!("error: {e:#}");
             std::process::ExitCode::FAILURE
         }

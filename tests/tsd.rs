@@ -9,7 +9,6 @@ use std::sync::Arc;
 use glam::{Mat4, Vec3, Vec4};
 use lucent::profiles::presets::Gaussian;
 use lucent::render::{RenderOptions, RenderedImage, Renderer, Technique, TsdMapKind};
-use lucent::scene::material::GaussianSpec;
 use lucent::scene::procedural::Shape;
 use lucent::scene::{Camera, Light, LightKind, Material, Object, Scene};
 
@@ -34,7 +33,7 @@ fn slab_scene(v_scale: f32, light: LightKind, intensity: f32) -> Scene {
     let mut m = Material::new("slab", Vec3::splat(0.01), Vec3::splat(1.0));
     m.eta = 1.0;
     m.roughness = 0.5;
-    m.gaussians = Some(GaussianSpec::Inline(test_gaussians()));
+    m.sog = Some(test_gaussians());
     let shape = Shape::Plane { size_x: SLAB_MM, size_z: SLAB_MM, u_scale: 1.0, v_scale, segments: 1 };
     let object = Object {
         name: "slab".into(),

@@ -17,6 +17,10 @@ pub struct Cli {
 pub enum Command {
     /// Render a scene (or the built-in default scene) headless to PNG and optionally EXR.
     Render(RenderArgs),
+    /// Tabulate (and optionally plot) a diffusion profile R(r).
+    Profile(crate::app::profile_cmd::ProfileArgs),
+    /// Fit a sum of Gaussians to a profile and write a fit file.
+    Fit(crate::app::profile_cmd::FitArgs),
 }
 
 /// Options shared by everything that opens a Vulkan device.

@@ -166,9 +166,8 @@ impl Renderer {
             let mut upload = Frame::new(ctx, 1, "tsd.upload")?;
             for (i, obj) in scene.objects.iter().enumerate() {
                 let mat = &scene.materials[obj.material];
-                let gaussians = tsd::resolve_gaussians(mat).map_err(VkError::Other)?;
-                if let Some(g) = gaussians {
-                    tsd_maps.push(TsdMaps::new(ctx, &mut upload, i, obj, mat, g, &options.tsd)?);
+                if let Some(g) = &mat.sog {
+                    tsd_maps.push(TsdMaps::new(ctx, &mut upload, i, obj, mat, g.clone(), &options.tsd)?);
                 }
             }
             if tsd_maps.is_empty() {

@@ -8,6 +8,7 @@ pub(super) fn build() -> Scene {
     skin.albedo = Vec3::new(1.0, 0.95, 0.9);
     skin.roughness = 0.45;
     skin.gaussians = Some(GaussianSpec::Preset("skin-deon-2007".into()));
+    skin.sog = Some(crate::profiles::presets::skin_deon_2007());
 
     let mut marble = Material::from_preset("marble", "marble").expect("marble is a Jensen preset");
     marble.albedo = Vec3::new(1.0, 0.9, 0.75);

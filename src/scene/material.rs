@@ -37,8 +37,6 @@ pub enum GaussianSpec {
     File(PathBuf),
     /// Fit on load to a diffusion model, e.g. `{ fit = "better-dipole", count = 6 }`.
     Fit { model: String, count: u32 },
-    /// Given directly (scenes built in code, e.g. tests).
-    Inline(Vec<crate::profiles::presets::Gaussian>),
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -60,9 +58,34 @@ pub struct Material {
     /// Specular intensity map (linear), e.g. the head scan's Map-SPEC.
     pub specular_texture: Option<Arc<Texture>>,
     pub gaussians: Option<GaussianSpec>,
+    /// The resolved sum-of-Gaussians profile (`gaussians` fitted or loaded at scene load time;
+    /// set directly for scenes built in code). Materials with one are subsurface materials.
+    pub sog: Option<Vec<crate::profiles::presets::Gaussian>>,
 }
 
 impl Material {
+    /// Resolves `gaussians` into `sog` with the profiles module: a preset, a fit file, or a fit
+    /// at load time (cached on disk, see `profiles::sog::cache_dir`).
+    pub fn resolve_gaussians(&mut self) -> Result<(), String> {
+        use crate::profiles::sog;
+        let Some(spec) = &self.gaussians else {
+            self.sog = None;
+            return Ok(());
+        };
+        let g = match spec {
+            GaussianSpec::Preset(name) => {
+                sog::preset(name).ok_or_else(|| format!("gaussians = {name:?} is not a preset (known: {}); or give a fit file path ending in .toml", sog::PRESETS.join(", ")))?
+            }
+            GaussianSpec::File(path) => sog::FitFile::load(path).and_then(|f| f.gaussians()).map_err(|e| format!("gaussians file {}: {e:#}", path.display()))?,
+            GaussianSpec::Fit { model, count } => {
+                let m = crate::profiles::Material::new(self.sigma_a, self.sigma_s_prime, self.eta).map_err(|e| e.to_string())?;
+                sog::fit_cached(model, *count as usize, &m, &sog::cache_dir()).map_err(|e| format!("gaussians = {{ fit = {model:?}, count = {count} }}: {e:#}"))?
+            }
+        };
+        self.sog = Some(g);
+        Ok(())
+    }
+
     /// A material from physical coefficients with default eta, roughness and albedo, no textures.
     pub fn new(name: &str, sigma_a: Vec3, sigma_s_prime: Vec3) -> Self {
         Material {
@@ -78,6 +101,7 @@ impl Material {
             roughness_texture: None,
             specular_texture: None,
             gaussians: None,
+            sog: None,
         }
     }
 

@@ -392,6 +392,7 @@ impl<'a> Loader<'a> {
             Some(GaussiansFile::Fit(f)) => Some(GaussianSpec::Fit { model: f.fit.clone(), count: f.count.unwrap_or(6) }),
         };
         mat.validate().map_err(|msg| self.invalid(ctx.clone(), msg))?;
+        mat.resolve_gaussians().map_err(|msg| self.invalid(ctx.clone(), msg))?;
 
         let slots: [(&str, &Option<String>, bool); 4] = [
             ("albedo_texture", &m.albedo_texture, true),

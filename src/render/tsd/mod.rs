@@ -263,13 +263,3 @@ fn world_area(positions: &[[f32; 3]], indices: &[u32], m: Mat4) -> f32 {
         .sum()
 }
 
-/// Resolves a material's Gaussian set. Returns `None` for materials without one.
-pub fn resolve_gaussians(material: &Material) -> Result<Option<Vec<Gaussian>>, String> {
-    use crate::scene::material::GaussianSpec;
-    match &material.gaussians {
-        None => Ok(None),
-        Some(GaussianSpec::Preset(name)) if name == "skin-deon-2007" => Ok(Some(crate::profiles::presets::skin_deon_2007())),
-        Some(GaussianSpec::Inline(g)) => Ok(Some(g.clone())),
-        Some(other) => Err(format!("material {:?}: gaussians {other:?} is not supported yet", material.name)),
-    }
-}
