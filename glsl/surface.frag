@@ -17,6 +17,8 @@ layout(set = 0, binding = 6) uniform sampler2D levels[MAX_GAUSSIANS];
 layout(set = 0, binding = 7, std140) uniform TsdBlock {
     TsdParams tsd;
 };
+layout(set = 0, binding = 8) uniform sampler2D stretch_map;
+layout(set = 0, binding = 9) uniform usampler2D foreign_distance;
 #endif
 
 #include "brdf.glsl"
@@ -42,10 +44,24 @@ void main() {
     int count = int(frame.camera_position.w);
 #ifdef TSD
     vec2 t = vec2(in_uv.x, 1.0 - in_uv.y);
-    vec3 exitance = vec3(0.0);
+    // Seam fallback: where a level's blur footprint (2 sigma, in texels: beyond it a half-plane
+    // holds 2.3% of the kernel's weight) reaches texels of
+    // another chart, that level is replaced by the widest narrower level that fits, blended
+    // smoothly; the weights (and so the energy) stay the same.
+    vec2 st = texture(stretch_map, t).xy;
+    float mm_per_texel = max(max(st.x, st.y), 1e-6);
+    ivec2 fsize = textureSize(foreign_distance, 0);
+    float safe = float(texelFetch(foreign_distance, clamp(ivec2(t * vec2(fsize)), ivec2(0), fsize - 1), 0).r);
     int k = int(tsd.params.x);
-    for (int i = 0; i < k; i++) {
-        exitance += tsd.weights[i].rgb * texture(levels[i], t).rgb;
+    vec3 c = texture(levels[0], t).rgb;
+    vec3 exitance = tsd.weights[0].rgb * c;
+    float reach_prev = 2.0 * sqrt(tsd.weights[0].a) / mm_per_texel;
+    for (int i = 1; i < k; i++) {
+        float reach = 2.0 * sqrt(tsd.weights[i].a) / mm_per_texel;
+        float f = clamp((safe - reach_prev) / max(reach - reach_prev, 1e-3), 0.0, 1.0);
+        c = mix(c, texture(levels[i], t).rgb, f);
+        exitance += tsd.weights[i].rgb * c;
+        reach_prev = reach;
     }
     color += exitance * pow(s.albedo, vec3(1.0 - tsd.params.y)) * t_out / PI;
 #else

@@ -271,7 +271,7 @@ impl Renderer {
                 tsd_per_draw[m.object] = Some(m);
             }
         }
-        let surface_io = SurfaceIo { shading, tsd: tsd_per_draw, level_sampler: &self.linear_sampler, hdr: &t.hdr, depth: &t.depth };
+        let surface_io = SurfaceIo { shading, tsd: tsd_per_draw, level_sampler: &self.linear_sampler, nearest_sampler: &self.nearest_sampler, hdr: &t.hdr, depth: &t.depth };
         runner.run(&mut rec, &self.surface, &surface_io)?;
         runner.run(&mut rec, &self.tonemap, &TonemapIo { hdr: &t.hdr, ldr: &t.ldr, sampler: &self.linear_sampler })?;
         runner.run(&mut rec, &ReadbackPass, &ReadbackIo { copies: vec![(&t.ldr, &t.ldr_readback), (&t.hdr, &t.hdr_readback)] })?;

@@ -79,6 +79,7 @@ pub struct SurfaceIo<'a> {
     /// Per draw: the object's TSD maps when it is rendered with texture-space diffusion.
     pub tsd: Vec<Option<&'a TsdMaps>>,
     pub level_sampler: &'a Sampler,
+    pub nearest_sampler: &'a Sampler,
     pub hdr: &'a Image,
     pub depth: &'a Image,
 }
@@ -108,7 +109,8 @@ fn camera_pipeline(ctx: &Arc<Context>, layout: &Arc<PipelineLayout>, name: &str,
 impl SurfacePass {
     pub fn new(ctx: &Arc<Context>) -> VkResult<Self> {
         let base_layout = material_layout(ctx, &[], "surface.layout")?;
-        let tsd_layout = material_layout(ctx, &[BindingKind::Sampled { count: MAX_GAUSSIANS as u32 }, BindingKind::Uniform], "tsd_final.layout")?;
+        let one = BindingKind::Sampled { count: 1 };
+        let tsd_layout = material_layout(ctx, &[BindingKind::Sampled { count: MAX_GAUSSIANS as u32 }, BindingKind::Uniform, one, one], "tsd_final.layout")?;
         Ok(SurfacePass {
             baseline: camera_pipeline(ctx, &base_layout, "surface.pipeline", shaders::SURFACE_FRAG)?,
             tsd: camera_pipeline(ctx, &tsd_layout, "tsd_final.pipeline", shaders::TSD_FINAL_FRAG)?,
@@ -128,6 +130,7 @@ impl Pass for SurfacePass {
         let mut v = io.shading.accesses();
         for maps in io.tsd.iter().flatten() {
             v.extend(maps.levels.iter().map(|l| Access::read(l, Usage::SampledFragment)));
+            v.push(Access::read(&maps.stretch_dilated, Usage::SampledFragment));
         }
         v.push(Access::write(io.hdr, Usage::ColorAttachment));
         v.push(Access::write(io.depth, Usage::DepthAttachment));
@@ -149,6 +152,8 @@ impl Pass for SurfacePass {
                     }
                     desc.push(Descriptor::SampledArray(levels));
                     desc.push(Descriptor::Uniform(&maps.uniforms));
+                    desc.push(Descriptor::Sampled(&maps.stretch_dilated, io.level_sampler));
+                    desc.push(Descriptor::Sampled(&maps.foreign_distance, io.nearest_sampler));
                     (&self.tsd, maps.push(mat, d.model))
                 }
                 None => (&self.baseline, mat.push(d.model)),

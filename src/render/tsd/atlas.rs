@@ -7,13 +7,44 @@
 
 use std::collections::VecDeque;
 
-/// Marks texels whose centre lies inside a UV triangle (top-left fill rule not needed: shared
-/// edges may mark a texel twice, which is harmless for coverage).
+/// No chart / no texel.
+pub const NONE: u32 = u32::MAX;
+
+/// Chart of every triangle: triangles that share a vertex index belong to the same chart (meshes
+/// are single-indexed and split at UV seams, so a chart is a connected piece of the atlas).
+pub fn triangle_charts(indices: &[u32], vertex_count: usize) -> Vec<u32> {
+    let mut parent: Vec<u32> = (0..vertex_count as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    for t in indices.chunks_exact(3) {
+        let a = find(&mut parent, t[0]);
+        for &v in &t[1..] {
+            let b = find(&mut parent, v);
+            if a != b {
+                parent[b as usize] = a;
+            }
+        }
+    }
+    indices.chunks_exact(3).map(|t| find(&mut parent, t[0])).collect()
+}
+
+/// Marks texels whose centre lies inside a UV triangle (no fill rule needed: a texel on a shared
+/// edge is marked twice, which is harmless for coverage).
 pub fn coverage(uvs: &[[f32; 2]], indices: &[u32], res: u32) -> Vec<bool> {
+    charts_raster(uvs, indices, &vec![0; indices.len() / 3], res).iter().map(|c| *c != NONE).collect()
+}
+
+/// The chart covering each texel (`NONE` outside every triangle).
+pub fn charts_raster(uvs: &[[f32; 2]], indices: &[u32], tri_chart: &[u32], res: u32) -> Vec<u32> {
     let n = res as usize;
-    let mut covered = vec![false; n * n];
+    let mut covered = vec![NONE; n * n];
     let to_t = |uv: [f32; 2]| [uv[0] * res as f32, (1.0 - uv[1]) * res as f32];
-    for tri in indices.chunks_exact(3) {
+    for (ti, tri) in indices.chunks_exact(3).enumerate() {
         let a = to_t(uvs[tri[0] as usize]);
         let b = to_t(uvs[tri[1] as usize]);
         let c = to_t(uvs[tri[2] as usize]);
@@ -32,7 +63,7 @@ pub fn coverage(uvs: &[[f32; 2]], indices: &[u32], res: u32) -> Vec<bool> {
                 let (e0, e1, e2) = (edge(a, b, px, py), edge(b, c, px, py), edge(c, a, px, py));
                 let inside = if area > 0.0 { e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0 } else { e0 <= 0.0 && e1 <= 0.0 && e2 <= 0.0 };
                 if inside {
-                    covered[y * n + x] = true;
+                    covered[y * n + x] = tri_chart[ti];
                 }
             }
         }
@@ -77,6 +108,47 @@ pub fn nearest_covered(covered: &[bool], res: u32, max_dist: u32) -> Vec<u32> {
     src
 }
 
+/// For each texel, the distance in texels (8-neighbour steps, capped at `cap`) to the nearest
+/// texel whose nearest chart differs from its own: how far a blur may reach from here before it
+/// pulls in another chart's (dilated) texels. `nearest` is from [`nearest_covered`] and
+/// `charts` from [`charts_raster`].
+pub fn foreign_chart_distance(nearest: &[u32], charts: &[u32], res: u32, cap: u32) -> Vec<u32> {
+    let n = res as usize;
+    let owner: Vec<u32> = nearest.iter().map(|s| if *s == NONE { NONE } else { charts[*s as usize] }).collect();
+    let mut dist = vec![u32::MAX; n * n];
+    let mut queue = VecDeque::new();
+    for y in 0..n {
+        for x in 0..n {
+            let i = y * n + x;
+            let differs = |j: usize| owner[j] != owner[i];
+            let seed = (x > 0 && differs(i - 1)) || (x + 1 < n && differs(i + 1)) || (y > 0 && differs(i - n)) || (y + 1 < n && differs(i + n));
+            if seed {
+                dist[i] = 0;
+                queue.push_back(i);
+            }
+        }
+    }
+    while let Some(i) = queue.pop_front() {
+        let d = dist[i];
+        if d >= cap {
+            continue;
+        }
+        let (x, y) = ((i % n) as i64, (i / n) as i64);
+        for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)] {
+            let (nx, ny) = (x + dx, y + dy);
+            if nx < 0 || ny < 0 || nx >= n as i64 || ny >= n as i64 {
+                continue;
+            }
+            let j = ny as usize * n + nx as usize;
+            if dist[j] == u32::MAX {
+                dist[j] = d + 1;
+                queue.push_back(j);
+            }
+        }
+    }
+    dist.into_iter().map(|d| d.min(cap)).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -90,6 +162,30 @@ mod tests {
         assert!((count as i64 - 64 * 64 / 2).abs() <= 64, "{count}");
         assert!(cov[63 * 64], "bottom-left texel (row 63, uv v ~ 0) is covered");
         assert!(!cov[63], "top-right texel is not covered");
+    }
+
+    #[test]
+    fn charts_are_connected_triangles() {
+        // Two triangles sharing vertices 1 and 2, and a separate one.
+        let c = triangle_charts(&[0, 1, 2, 2, 1, 3, 4, 5, 6], 7);
+        assert_eq!(c[0], c[1]);
+        assert_ne!(c[0], c[2]);
+    }
+
+    #[test]
+    fn foreign_distance_grows_away_from_the_chart_boundary() {
+        // Two charts: left half chart 0, right half chart 1, on a 16-texel map.
+        let res = 16u32;
+        let charts: Vec<u32> = (0..256).map(|i| if i % 16 < 8 { 0 } else { 1 }).collect();
+        let nearest: Vec<u32> = (0..256).collect();
+        let d = foreign_chart_distance(&nearest, &charts, res, 100);
+        assert_eq!(d[7], 0);
+        assert_eq!(d[8], 0);
+        assert_eq!(d[3], 4);
+        assert_eq!(d[15], 7);
+        // A single chart has no foreign texels: the cap everywhere.
+        let one = vec![0u32; 256];
+        assert!(foreign_chart_distance(&nearest, &one, res, 50).iter().all(|v| *v == 50));
     }
 
     #[test]

@@ -68,6 +68,9 @@ pub struct TsdMaps {
     pub stretch_levels: Vec<Image>,
     /// R32_UINT: index of the nearest covered texel (gutter dilation), from the CPU.
     pub nearest: Image,
+    /// R32_UINT: texels to the nearest texel owned by another chart; the final pass falls back to
+    /// narrower levels where a blur's footprint would reach that far (seams).
+    pub foreign_distance: Image,
     pub uniforms: Buffer,
     pub gaussians: Vec<Gaussian>,
     /// Albedo factor for the TSD shaders (see `new`).
@@ -105,12 +108,16 @@ impl TsdMaps {
         let levels = (0..gaussians.len()).map(|i| map_image(ctx, res, st, &format!("tsd[{n}].level{i}"))).collect::<VkResult<Vec<_>>>()?;
         let stretch_levels = (0..gaussians.len()).map(|i| map_image(ctx, res, st, &format!("tsd[{n}].stretch{i}"))).collect::<VkResult<Vec<_>>>()?;
 
-        // Gutter dilation map and the atlas's mean texel size, on the CPU.
-        let covered = atlas::coverage(uvs, &object.mesh.indices, res);
+        // On the CPU: the gutter dilation map, each texel's distance to another chart's texels,
+        // and the atlas's mean texel size.
+        let tri_charts = atlas::triangle_charts(&object.mesh.indices, object.mesh.positions.len());
+        let charts = atlas::charts_raster(uvs, &object.mesh.indices, &tri_charts, res);
+        let covered: Vec<bool> = charts.iter().map(|c| *c != atlas::NONE).collect();
         let nearest_idx = atlas::nearest_covered(&covered, res, res);
-        let mut nearest_desc = ImageDesc::new_2d(res, res, raw::Format::R32_UINT, U::SAMPLED | U::TRANSFER_DST);
-        nearest_desc.mip_levels = 1;
-        let nearest = upload_image(ctx, upload, nearest_desc, bytemuck::cast_slice(&nearest_idx), &format!("tsd[{n}].nearest"))?;
+        let foreign = atlas::foreign_chart_distance(&nearest_idx, &charts, res, res);
+        let u32_map = ImageDesc::new_2d(res, res, raw::Format::R32_UINT, U::SAMPLED | U::TRANSFER_DST);
+        let nearest = upload_image(ctx, upload, u32_map, bytemuck::cast_slice(&nearest_idx), &format!("tsd[{n}].nearest"))?;
+        let foreign_distance = upload_image(ctx, upload, u32_map, bytemuck::cast_slice(&foreign), &format!("tsd[{n}].foreign_distance"))?;
         let covered_count = covered.iter().filter(|c| **c).count().max(1) as f32;
         let area = world_area(&object.mesh.positions, &object.mesh.indices, object.transform);
         let mean_mm_per_texel = (area / covered_count).sqrt();
@@ -150,6 +157,7 @@ impl TsdMaps {
             stretch_dilated: map_image(ctx, res, st, &format!("tsd[{n}].stretch_dilated"))?,
             stretch_levels,
             nearest,
+            foreign_distance,
             uniforms,
             gaussians: g,
             albedo_factor,
@@ -206,7 +214,8 @@ impl TsdMaps {
 
     /// Stretch map and its blurred levels: recorded once, when geometry is uploaded.
     pub fn record_stretch<'a>(&'a self, runner: &mut PassRunner, rec: &mut Recorder, pipelines: &TsdPipelines, shading: &'a ShadingInputs<'a>, samplers: &TsdSamplers<'a>) -> VkResult<()> {
-        runner.assume(&self.nearest, Usage::SampledCompute);
+        runner.assume(&self.nearest, Usage::SampledAny);
+        runner.assume(&self.foreign_distance, Usage::SampledAny);
         runner.run(rec, &UvRasterPass { pipelines, object: self.object, irradiance: false }, &UvIo { shading, maps: self })?;
         let io = MapIo { src: &self.raw, dst: &self.stretch_dilated, aux: Some(&self.nearest), sampler: samplers.linear, nearest_sampler: samplers.nearest };
         runner.run(rec, &DilatePass { pipelines, name: format!("tsd.stretch_dilate[{}]", self.object) }, &io)?;
