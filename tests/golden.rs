@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use lucent::render::RenderOptions;
+use lucent::render::{RenderOptions, Technique};
 use lucent::scene::Scene;
 
 /// lavapipe renders bit-identically across runs and thread counts (PLATFORM.md), so the goldens
@@ -34,6 +34,46 @@ fn spheres_baseline() {
     let scene = load_scene("scenes/spheres.toml");
     let img = render_validated(&scene, small(&scene));
     check_golden("spheres-baseline", &img, BASELINE);
+}
+
+/// Texture-space diffusion: 512^2 maps keep the test cheap on lavapipe. Same tolerance reasoning
+/// as BASELINE; the blur chain is deterministic too.
+const TSD: Tolerance = BASELINE;
+
+fn small_tsd(scene: &Scene) -> RenderOptions {
+    let mut o = small(scene);
+    o.technique = Technique::Tsd;
+    o.tsd.map_resolution = Some(512);
+    o
+}
+
+/// Scenes from the asset pack; `tools/setup.sh` installs it (CI always has it).
+fn asset_scene(rel: &str) -> Scene {
+    let dir = lucent::scene::resolve_assets_dir(None);
+    assert!(dir.join("lee-perry-smith").is_dir(), "asset pack not found in {}: run `bash tools/setup.sh` (or set LUCENT_ASSETS)", dir.display());
+    let opts = lucent::scene::LoadOptions { require_uvs: true, ..Default::default() };
+    Scene::load(&repo().join(rel), &opts).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn spheres_tsd() {
+    let scene = load_scene("scenes/spheres.toml");
+    let img = render_validated(&scene, small_tsd(&scene));
+    check_golden("spheres-tsd", &img, TSD);
+}
+
+#[test]
+fn skin_tsd() {
+    let scene = asset_scene("scenes/skin.toml");
+    let img = render_validated(&scene, small_tsd(&scene));
+    check_golden("skin-tsd", &img, TSD);
+}
+
+#[test]
+fn marble_tsd() {
+    let scene = asset_scene("scenes/marble.toml");
+    let img = render_validated(&scene, small_tsd(&scene));
+    check_golden("marble-tsd", &img, TSD);
 }
 
 /// The comparator must catch a deliberate change: paint a square into the committed golden and

@@ -54,7 +54,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 1.0)]
     pub exposure: f32,
     /// Rendering technique.
-    #[arg(long, value_enum, default_value_t = Technique::Baseline)]
+    #[arg(long, value_enum, default_value_t = Technique::Tsd)]
     pub technique: Technique,
     /// Asset directory for `@assets/` paths (default: $LUCENT_ASSETS, else ./assets).
     #[arg(long, value_name = "DIR")]
