@@ -76,6 +76,15 @@ fn marble_tsd() {
     check_golden("marble-tsd", &img, TSD);
 }
 
+/// The Stanford bunny with the UV atlas that tools/unwrap.py made in setup (the original has no
+/// UVs): texture-space diffusion across its 39 charts must show no seams.
+#[test]
+fn bunny_tsd() {
+    let scene = asset_scene("scenes/bunny.toml");
+    let img = render_validated(&scene, small_tsd(&scene));
+    check_golden("bunny-tsd", &img, TSD);
+}
+
 /// The comparator must catch a deliberate change: paint a square into the committed golden and
 /// check that the comparison fails and writes the diff image.
 #[test]
