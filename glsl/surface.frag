@@ -21,9 +21,90 @@ layout(set = 0, binding = 8) uniform sampler2D stretch_map;
 layout(set = 0, binding = 9) uniform usampler2D foreign_distance;
 #endif
 
+#ifdef TSM_BACK
+layout(set = 0, binding = 10) uniform sampler2D tsm_position[MAX_LIGHTS];
+layout(set = 0, binding = 11) uniform sampler2D tsm_uv_object[MAX_LIGHTS];
+layout(set = 0, binding = 12) uniform sampler2D tsm_normal[MAX_LIGHTS];
+#endif
+
 #include "brdf.glsl"
 #include "lights.glsl"
 #include "material.glsl"
+#include "tsm.glsl"
+
+#ifdef TSM_BACK
+// Light through the object from its light-facing side (d'Eon et al. 2007, modified TSM): for
+// the light whose translucent shadow map gives the smallest thickness d (mm) at this point,
+// returns sum_i t_i exp(-d^2 / 2 v_i) blur_i(uv_back), each level faded out where the back
+// point lies within its own blur's reach in UV space (local scattering covers it there).
+// The thickness is filtered over 5x5 TSM texels of this object, so map texels and
+// depth quantisation do not show.
+vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_texel) {
+    float best_d = 1e30;
+    vec2 best_uv = vec2(0.0);
+    int count = int(frame.camera_position.w);
+    for (int i = 0; i < count; i++) {
+        if (frame.lights[i].shadow_params.w < 0.5) {
+            continue;
+        }
+        vec2 uv_l;
+        if (!tsm_project(i, world, uv_l)) {
+            continue;
+        }
+        ivec2 size = textureSize(tsm_position[i], 0);
+        ivec2 c = ivec2(uv_l * vec2(size));
+        float sum = 0.0;
+        float wsum = 0.0;
+        vec3 nb = vec3(0.0);
+        vec2 uvb = vec2(0.0);
+        for (int y = -2; y <= 2; y++) {
+            for (int x = -2; x <= 2; x++) {
+                ivec2 q = clamp(c + ivec2(x, y), ivec2(0), size - 1);
+                vec4 uo = texelFetch(tsm_uv_object[i], q, 0);
+                if (uo.w < 0.5 || uint(uo.z + 0.5) != pc.extra.y) {
+                    continue;
+                }
+                float w = exp(-0.5 * float(x * x + y * y));
+                sum += w * texelFetch(tsm_position[i], q, 0).w;
+                nb += w * texelFetch(tsm_normal[i], q, 0).xyz;
+                uvb += w * uo.xy;
+                wsum += w;
+            }
+        }
+        if (wsum < 1e-3) {
+            continue;
+        }
+        float m = light_distance(i, world) - sum / wsum;
+        if (m <= 0.0) {
+            continue;
+        }
+        nb = normalize(nb);
+        vec3 l;
+        vec3 e;
+        light_at(i, world, l, e);
+        // Thickness across the part: along the light ray, projected onto the back normal where
+        // the front and back faces are opposite.
+        float d = m * mix(1.0, abs(dot(nb, l)), clamp(-dot(n_front, nb), 0.0, 1.0));
+        if (d < best_d) {
+            best_d = d;
+            best_uv = uvb / wsum;
+        }
+    }
+    vec3 result = vec3(0.0);
+    if (best_d > 1e29) {
+        return result;
+    }
+    float uv_mm = length((best_uv - t_front) * tsd.params.z) * mm_per_texel;
+    int k = int(tsd.params.x);
+    for (int i = 0; i < k; i++) {
+        float v = tsd.weights[i].a;
+        float sigma = sqrt(v);
+        float fade = smoothstep(sigma, 3.0 * sigma, uv_mm);
+        result += tsd.transmit[i].rgb * exp(-best_d * best_d / (2.0 * v)) * texture(levels[i], best_uv).rgb * fade;
+    }
+    return result;
+}
+#endif
 
 layout(location = 0) in vec3 in_world;
 layout(location = 1) in vec3 in_normal;
@@ -63,6 +144,9 @@ void main() {
         exitance += tsd.weights[i].rgb * c;
         reach_prev = reach;
     }
+#ifdef TSM_BACK
+    exitance += transmitted_exitance(in_world, s.n, t, mm_per_texel);
+#endif
     color += exitance * pow(s.albedo, vec3(1.0 - tsd.params.y)) * t_out / PI;
 #else
     color += frame.ambient.rgb * s.albedo;

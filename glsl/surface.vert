@@ -11,6 +11,7 @@ layout(push_constant) uniform Push {
     vec4 albedo;       // rgb: diffuse albedo multiplier
     vec4 params;       // x: roughness, y: eta, z: specular scale
     uvec4 flags;       // x: albedo tex, y: normal tex, z: roughness tex, w: specular tex
+    uvec4 extra;       // x: light index (TSM pass), y: object index
 } pc;
 
 layout(location = 0) out vec3 out_world;

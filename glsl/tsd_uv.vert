@@ -10,6 +10,7 @@ layout(push_constant) uniform Push {
     vec4 albedo;
     vec4 params;
     uvec4 flags;
+    uvec4 extra;
 } pc;
 
 layout(location = 0) out vec3 out_world;

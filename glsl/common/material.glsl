@@ -8,6 +8,7 @@ layout(push_constant) uniform Push {
     vec4 albedo;   // rgb: albedo factor
     vec4 params;   // x: roughness, y: eta, z: specular scale, w: pre-scatter albedo mix (TSD)
     uvec4 flags;   // x: albedo tex, y: normal tex, z: roughness tex, w: specular tex
+    uvec4 extra;   // x: light index (TSM pass), y: object index
 } pc;
 
 struct SurfacePoint {

@@ -7,7 +7,8 @@
 
 struct TsdParams {
     vec4 weights[MAX_GAUSSIANS];   // rgb: weight of Gaussian i (level i); a: variance (mm^2)
-    vec4 params;                   // x: level count; y: pre-scatter albedo mix
+    vec4 transmit[MAX_GAUSSIANS];  // rgb: translucency weight t_i for exp(-d^2 / 2 v_i)
+    vec4 params;                   // x: level count; y: pre-scatter albedo mix; z: map size
 };
 
 #endif

@@ -18,6 +18,7 @@ pub mod models;
 pub mod presets;
 pub mod rd;
 pub mod slab;
+pub mod translucency;
 pub mod sog;
 
 pub use material::{Material, MaterialError};

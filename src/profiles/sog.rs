@@ -252,7 +252,7 @@ impl Problem {
 
 /// Non-negative least squares in normal-equation form: minimise `w^T H w / 2 - f^T w`,
 /// `w >= 0` (Lawson–Hanson active set; k <= 8 so dense solves are fine).
-fn nnls_normal(h: &[f64], f: &[f64], k: usize) -> Vec<f64> {
+pub(crate) fn nnls_normal(h: &[f64], f: &[f64], k: usize) -> Vec<f64> {
     let mut w = vec![0.0; k];
     let mut passive = vec![false; k];
     for _outer in 0..(3 * k + 10) {

@@ -173,6 +173,7 @@ impl GpuMaterial {
             albedo: [self.albedo_factor.x, self.albedo_factor.y, self.albedo_factor.z, 1.0],
             params: [self.roughness_factor, self.eta, self.specular_scale, 0.0],
             flags: [self.albedo.is_some() as u32, self.normal.is_some() as u32, self.roughness.is_some() as u32, self.specular.is_some() as u32],
+            extra: [0; 4],
         }
     }
 }

@@ -37,6 +37,8 @@ pub struct SurfacePush {
     pub albedo: [f32; 4],
     pub params: [f32; 4],
     pub flags: [u32; 4],
+    /// x: light index (TSM pass), y: object index (TSM passes and lookups).
+    pub extra: [u32; 4],
 }
 
 pub const MAX_GAUSSIANS: usize = 8;
@@ -47,7 +49,9 @@ pub const MAX_GAUSSIANS: usize = 8;
 pub struct TsdUniforms {
     /// rgb: weight of Gaussian i; a: its variance (mm^2).
     pub weights: [[f32; 4]; MAX_GAUSSIANS],
-    /// x: level count; y: pre-scatter albedo mix.
+    /// Translucency weights t_i (rgb) for exp(-d^2 / 2 v_i), see profiles::translucency.
+    pub transmit: [[f32; 4]; MAX_GAUSSIANS],
+    /// x: level count; y: pre-scatter albedo mix; z: map resolution (texels).
     pub params: [f32; 4],
 }
 
@@ -80,9 +84,9 @@ mod tests {
         // GLSL std140: Light = 3 vec4 + mat4 + vec4 = 128 bytes; FrameUniforms = 64 + 16 + 16 + 4*128.
         assert_eq!(std::mem::size_of::<GpuLight>(), 128);
         assert_eq!(std::mem::size_of::<FrameUniforms>(), 96 + MAX_LIGHTS * 128);
-        assert_eq!(std::mem::size_of::<SurfacePush>(), 112);
+        assert_eq!(std::mem::size_of::<SurfacePush>(), 128);
         assert!(std::mem::size_of::<SurfacePush>() <= 128, "push constants must fit the guaranteed 128 bytes");
         assert_eq!(std::mem::size_of::<Vertex>(), 48);
-        assert_eq!(std::mem::size_of::<TsdUniforms>(), 16 * (MAX_GAUSSIANS + 1));
+        assert_eq!(std::mem::size_of::<TsdUniforms>(), 16 * (2 * MAX_GAUSSIANS + 1));
     }
 }

@@ -26,7 +26,11 @@ use passes::surface::{SurfaceIo, SurfacePass, DEPTH_FORMAT, HDR_FORMAT};
 use passes::surface::ShadingInputs;
 use passes::tonemap::{TonemapIo, TonemapPass, LDR_FORMAT};
 use passes::tsd::TsdPipelines;
-use tsd::{TsdMaps, TsdSamplers, TsdSettings};
+use crate::scene::LightKind;
+use gpu_scene::upload_image;
+use passes::surface::{DrawMode, TsmInputs};
+use passes::tsm::{TsmIo, TsmPass, TsmPipeline};
+use tsd::{Subsurface, TsdMaps, TsdSamplers, TsdSettings};
 
 /// Rendering technique.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -35,12 +39,25 @@ pub enum Technique {
     Baseline,
     /// Texture-space diffusion (d'Eon et al. 2007) for objects whose material has Gaussians.
     Tsd,
+    /// Texture-space diffusion plus light through thin parts from translucent shadow maps
+    /// (d'Eon's modified TSM).
+    #[value(name = "tsd+tsm")]
+    TsdTsm,
+    /// Translucent shadow maps alone (Dachsbacher & Stamminger 2003): scattering gathered from
+    /// the light-view maps, hierarchically; needs no UVs.
+    Tsm,
 }
 
 impl Technique {
     /// Whether meshes need UVs for this technique.
     pub fn needs_uvs(self) -> bool {
-        matches!(self, Technique::Tsd)
+        self.uses_tsd()
+    }
+    pub fn uses_tsd(self) -> bool {
+        matches!(self, Technique::Tsd | Technique::TsdTsm)
+    }
+    pub fn uses_tsm(self) -> bool {
+        matches!(self, Technique::TsdTsm | Technique::Tsm)
     }
 }
 
@@ -123,6 +140,11 @@ pub struct Renderer {
     uniforms: Buffer,
     tsd_maps: Vec<TsdMaps>,
     tsd_pipelines: Option<TsdPipelines>,
+    /// Subsurface objects of the TSM-only technique (with TSD they live in `tsd_maps`).
+    subsurface: Vec<Subsurface>,
+    tsm_passes: Vec<TsmPass>,
+    /// 1x1 image bound in unused TSM slots.
+    dummy_map: Image,
     shadow_sampler: Sampler,
     linear_sampler: Sampler,
     nearest_sampler: Sampler,
@@ -161,21 +183,47 @@ impl Renderer {
             MemoryLocation::CpuToGpu,
             "frame.uniforms",
         )?;
+        let technique = options.technique;
+        let mut upload = Frame::new(ctx, 1, "upload")?;
         let mut tsd_maps = Vec::new();
-        if options.technique == Technique::Tsd {
-            let mut upload = Frame::new(ctx, 1, "tsd.upload")?;
+        let mut subsurface = Vec::new();
+        let mut sss_draws = Vec::new();
+        if technique != Technique::Baseline {
             for (i, obj) in scene.objects.iter().enumerate() {
                 let mat = &scene.materials[obj.material];
                 if let Some(g) = &mat.sog {
-                    tsd_maps.push(TsdMaps::new(ctx, &mut upload, i, obj, mat, g.clone(), &options.tsd)?);
+                    let sss = Subsurface::new(ctx, i, obj, mat, g.clone(), &options.tsd)?;
+                    sss_draws.push(i);
+                    if technique.uses_tsd() {
+                        tsd_maps.push(TsdMaps::new(ctx, &mut upload, sss, obj, &options.tsd)?);
+                    } else {
+                        subsurface.push(sss);
+                    }
                 }
             }
-            if tsd_maps.is_empty() {
-                log::warn!("--technique tsd: no material names `gaussians`, so every object uses the baseline shading");
+            if sss_draws.is_empty() {
+                log::warn!("--technique {technique:?}: no material names `gaussians`, so every object uses the baseline shading");
             }
         }
+        let mut tsm_passes = Vec::new();
+        if technique.uses_tsm() && !sss_draws.is_empty() {
+            let tsm_pipeline = Arc::new(TsmPipeline::new(ctx)?);
+            for (i, (l, (_, m))) in scene.lights.iter().zip(&lights).enumerate() {
+                if let LightKind::Point { .. } = l.kind {
+                    return Err(VkError::Other(format!(
+                        "light #{} is a point light: translucent shadow maps support directional and spot lights only; use a spot light, or --technique tsd",
+                        i + 1
+                    )));
+                }
+                let Some(m) = m else { continue };
+                tsm_passes.push(TsmPass::new(ctx, &tsm_pipeline, i, l.shadow_map_size.min(2048), *m, sss_draws.clone())?);
+                frame_data.lights[i].shadow_params[3] = 1.0;
+            }
+        }
+        let dummy_map = upload_image(ctx, &mut upload, ImageDesc::new_2d(1, 1, raw::Format::R16G16B16A16_SFLOAT, raw::ImageUsageFlags::SAMPLED), &[0u8; 8], "dummy.map")?;
+        drop(upload);
         let tsd_pipelines = if tsd_maps.is_empty() { None } else { Some(TsdPipelines::new(ctx)?) };
-        let max_scopes = 16 + tsd_maps.iter().map(|m| 4 + 4 * m.gaussians.len() as u32).sum::<u32>();
+        let max_scopes = 16 + 2 * tsm_passes.len() as u32 + tsd_maps.iter().map(|m| 4 + 4 * m.sss.gaussians.len() as u32).sum::<u32>();
         let mut r = Renderer {
             frame: Frame::new(ctx, max_scopes, "frame")?,
             runner: PassRunner::new(),
@@ -187,6 +235,9 @@ impl Renderer {
             uniforms,
             tsd_maps,
             tsd_pipelines,
+            subsurface,
+            tsm_passes,
+            dummy_map,
             shadow_sampler: Sampler::new(ctx, SamplerKind::ShadowCompare, "shadow.sampler")?,
             linear_sampler: Sampler::new(ctx, SamplerKind::LinearClamp, "linear.sampler")?,
             nearest_sampler: Sampler::new(ctx, SamplerKind::NearestClamp, "nearest.sampler")?,
@@ -251,6 +302,19 @@ impl Renderer {
 
     /// Records the frame's passes in order.
     fn record_frame(&mut self) -> VkResult<()> {
+        let tsm_pushes: Vec<Vec<_>> = self
+            .tsm_passes
+            .iter()
+            .map(|t| {
+                t.objects
+                    .iter()
+                    .map(|&o| {
+                        let d = &self.scene.draws[o];
+                        self.sss_of(o).expect("TSM objects are subsurface").push(&self.scene.materials[d.material], d.model)
+                    })
+                    .collect()
+            })
+            .collect();
         let mut rec = self.frame.record()?;
         let runner = &mut self.runner;
         runner.run(&mut rec, &ClearDepthPass { image: &self.dummy_shadow }, &())?;
@@ -264,14 +328,26 @@ impl Renderer {
         let t = &self.targets;
         let shading = ShadingInputs { scene: &self.scene, uniforms: &self.uniforms, shadow_maps, shadow_sampler: &self.shadow_sampler };
         let samplers = TsdSamplers { linear: &self.linear_sampler, nearest: &self.nearest_sampler };
-        let mut tsd_per_draw: Vec<Option<&TsdMaps>> = vec![None; self.scene.draws.len()];
+        let mut modes: Vec<DrawMode> = vec![DrawMode::Baseline; self.scene.draws.len()];
+        for (t, pushes) in self.tsm_passes.iter().zip(tsm_pushes) {
+            runner.run(&mut rec, t, &TsmIo { shading: &shading, pushes })?;
+        }
         if let Some(pipelines) = &self.tsd_pipelines {
             for m in &self.tsd_maps {
                 m.record_irradiance(runner, &mut rec, pipelines, &shading, &samplers, self.options.tsd.reference_copy)?;
-                tsd_per_draw[m.object] = Some(m);
+                modes[m.sss.object] = if self.options.technique == Technique::TsdTsm { DrawMode::TsdTsm(m) } else { DrawMode::Tsd(m) };
             }
         }
-        let surface_io = SurfaceIo { shading, tsd: tsd_per_draw, level_sampler: &self.linear_sampler, nearest_sampler: &self.nearest_sampler, hdr: &t.hdr, depth: &t.depth };
+        for s in &self.subsurface {
+            modes[s.object] = DrawMode::Tsm(s);
+        }
+        let mut tsm = TsmInputs { position: [&self.dummy_map; MAX_LIGHTS], uv_object: [&self.dummy_map; MAX_LIGHTS], normal: [&self.dummy_map; MAX_LIGHTS] };
+        for t in &self.tsm_passes {
+            tsm.position[t.light_index] = &t.position;
+            tsm.uv_object[t.light_index] = &t.uv_object;
+            tsm.normal[t.light_index] = &t.normal;
+        }
+        let surface_io = SurfaceIo { shading, modes, tsm, level_sampler: &self.linear_sampler, nearest_sampler: &self.nearest_sampler, hdr: &t.hdr, depth: &t.depth };
         runner.run(&mut rec, &self.surface, &surface_io)?;
         runner.run(&mut rec, &self.tonemap, &TonemapIo { hdr: &t.hdr, ldr: &t.ldr, sampler: &self.linear_sampler })?;
         runner.run(&mut rec, &ReadbackPass, &ReadbackIo { copies: vec![(&t.ldr, &t.ldr_readback), (&t.hdr, &t.hdr_readback)] })?;
@@ -311,6 +387,11 @@ impl Renderer {
         self.frame.submit_and_wait()?;
         let half: &[u16] = bytemuck::cast_slice(buf.mapped()?);
         Ok((res, half.iter().map(|h| half::f16::from_bits(*h).to_f32()).collect()))
+    }
+
+    /// The subsurface parameters of draw `object`, whatever the technique.
+    fn sss_of(&self, object: usize) -> Option<&Subsurface> {
+        self.tsd_maps.iter().map(|m| &m.sss).chain(self.subsurface.iter()).find(|s| s.object == object)
     }
 
     /// Number of objects rendered with texture-space diffusion.

@@ -3,6 +3,7 @@
 
 pub mod copy;
 pub mod tsd;
+pub mod tsm;
 pub mod shadow;
 pub mod surface;
 pub mod tonemap;

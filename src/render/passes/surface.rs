@@ -11,7 +11,7 @@ use super::vertex_attributes;
 use crate::render::gpu_scene::{GpuMaterial, GpuScene};
 use crate::render::gpu_types::{SurfacePush, MAX_GAUSSIANS, MAX_LIGHTS};
 use crate::render::graph::{Access, Pass};
-use crate::render::tsd::TsdMaps;
+use crate::render::tsd::{Subsurface, TsdMaps};
 use crate::vk::{raw, shaders, BindingKind, Buffer, Context, Descriptor, GraphicsDesc, Image, Pipeline, PipelineLayout, Recorder, Sampler, Usage, VkResult};
 
 pub const HDR_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
@@ -71,13 +71,33 @@ pub fn material_layout(ctx: &Arc<Context>, extra: &[BindingKind], name: &str) ->
 pub struct SurfacePass {
     baseline: Pipeline,
     tsd: Pipeline,
+    tsd_tsm: Pipeline,
     pub clear_color: [f32; 4],
+}
+
+/// How one object is shaded.
+#[derive(Clone, Copy)]
+pub enum DrawMode<'a> {
+    Baseline,
+    Tsd(&'a TsdMaps),
+    /// TSD plus light through thin parts from the translucent shadow maps.
+    TsdTsm(&'a TsdMaps),
+    /// Translucent shadow maps alone.
+    Tsm(&'a Subsurface),
+}
+
+/// The translucent shadow maps, one slot per light (a dummy where a light has none).
+pub struct TsmInputs<'a> {
+    pub position: [&'a Image; MAX_LIGHTS],
+    pub uv_object: [&'a Image; MAX_LIGHTS],
+    pub normal: [&'a Image; MAX_LIGHTS],
 }
 
 pub struct SurfaceIo<'a> {
     pub shading: ShadingInputs<'a>,
-    /// Per draw: the object's TSD maps when it is rendered with texture-space diffusion.
-    pub tsd: Vec<Option<&'a TsdMaps>>,
+    /// Per draw.
+    pub modes: Vec<DrawMode<'a>>,
+    pub tsm: TsmInputs<'a>,
     pub level_sampler: &'a Sampler,
     pub nearest_sampler: &'a Sampler,
     pub hdr: &'a Image,
@@ -110,13 +130,32 @@ impl SurfacePass {
     pub fn new(ctx: &Arc<Context>) -> VkResult<Self> {
         let base_layout = material_layout(ctx, &[], "surface.layout")?;
         let one = BindingKind::Sampled { count: 1 };
-        let tsd_layout = material_layout(ctx, &[BindingKind::Sampled { count: MAX_GAUSSIANS as u32 }, BindingKind::Uniform, one, one], "tsd_final.layout")?;
+        let tsd_bindings = [BindingKind::Sampled { count: MAX_GAUSSIANS as u32 }, BindingKind::Uniform, one, one];
+        let tsd_layout = material_layout(ctx, &tsd_bindings, "tsd_final.layout")?;
+        let lights = BindingKind::Sampled { count: MAX_LIGHTS as u32 };
+        let tsd_tsm_layout = material_layout(ctx, &[&tsd_bindings[..], &[lights, lights, lights]].concat(), "tsd_tsm_final.layout")?;
         Ok(SurfacePass {
             baseline: camera_pipeline(ctx, &base_layout, "surface.pipeline", shaders::SURFACE_FRAG)?,
             tsd: camera_pipeline(ctx, &tsd_layout, "tsd_final.pipeline", shaders::TSD_FINAL_FRAG)?,
+            tsd_tsm: camera_pipeline(ctx, &tsd_tsm_layout, "tsd_tsm_final.pipeline", shaders::TSD_TSM_FINAL_FRAG)?,
             clear_color: [0.018, 0.02, 0.026, 1.0],
         })
     }
+}
+
+fn tsd_descriptors<'a>(desc: &mut Vec<Descriptor<'a>>, maps: &'a TsdMaps, linear: &'a Sampler, nearest: &'a Sampler) {
+    let mut levels: Vec<(&Image, &Sampler)> = maps.levels.iter().map(|l| (l, linear)).collect();
+    while levels.len() < MAX_GAUSSIANS {
+        levels.push(levels[0]);
+    }
+    desc.push(Descriptor::SampledArray(levels));
+    desc.push(Descriptor::Uniform(&maps.sss.uniforms));
+    desc.push(Descriptor::Sampled(&maps.stretch_dilated, linear));
+    desc.push(Descriptor::Sampled(&maps.foreign_distance, nearest));
+}
+
+fn tsm_array<'a>(imgs: &[&'a Image; MAX_LIGHTS], sampler: &'a Sampler) -> Descriptor<'a> {
+    Descriptor::SampledArray(imgs.iter().map(|i| (*i, sampler)).collect())
 }
 
 impl Pass for SurfacePass {
@@ -128,9 +167,22 @@ impl Pass for SurfacePass {
 
     fn accesses<'a>(&'a self, io: &SurfaceIo<'a>) -> Vec<Access<'a>> {
         let mut v = io.shading.accesses();
-        for maps in io.tsd.iter().flatten() {
-            v.extend(maps.levels.iter().map(|l| Access::read(l, Usage::SampledFragment)));
-            v.push(Access::read(&maps.stretch_dilated, Usage::SampledFragment));
+        let mut uses_tsm = false;
+        for mode in &io.modes {
+            match mode {
+                DrawMode::Tsd(maps) | DrawMode::TsdTsm(maps) => {
+                    v.extend(maps.levels.iter().map(|l| Access::read(l, Usage::SampledFragment)));
+                    v.push(Access::read(&maps.stretch_dilated, Usage::SampledFragment));
+                    uses_tsm |= matches!(mode, DrawMode::TsdTsm(_));
+                }
+                DrawMode::Tsm(_) => uses_tsm = true,
+                DrawMode::Baseline => {}
+            }
+        }
+        if uses_tsm {
+            for i in io.tsm.position.iter().chain(&io.tsm.uv_object).chain(&io.tsm.normal) {
+                v.push(Access::read(i, Usage::SampledFragment));
+            }
         }
         v.push(Access::write(io.hdr, Usage::ColorAttachment));
         v.push(Access::write(io.depth, Usage::DepthAttachment));
@@ -144,19 +196,19 @@ impl Pass for SurfacePass {
             let m = &s.meshes[d.mesh];
             let mat = &s.materials[d.material];
             let mut desc = io.shading.descriptors(mat);
-            let (p, push) = match io.tsd.get(di).copied().flatten() {
-                Some(maps) => {
-                    let mut levels: Vec<(&Image, &Sampler)> = maps.levels.iter().map(|l| (l, io.level_sampler)).collect();
-                    while levels.len() < MAX_GAUSSIANS {
-                        levels.push(levels[0]);
-                    }
-                    desc.push(Descriptor::SampledArray(levels));
-                    desc.push(Descriptor::Uniform(&maps.uniforms));
-                    desc.push(Descriptor::Sampled(&maps.stretch_dilated, io.level_sampler));
-                    desc.push(Descriptor::Sampled(&maps.foreign_distance, io.nearest_sampler));
+            let (p, push) = match io.modes[di] {
+                DrawMode::Tsd(maps) => {
+                    tsd_descriptors(&mut desc, maps, io.level_sampler, io.nearest_sampler);
                     (&self.tsd, maps.push(mat, d.model))
                 }
-                None => (&self.baseline, mat.push(d.model)),
+                DrawMode::TsdTsm(maps) => {
+                    tsd_descriptors(&mut desc, maps, io.level_sampler, io.nearest_sampler);
+                    desc.push(tsm_array(&io.tsm.position, io.nearest_sampler));
+                    desc.push(tsm_array(&io.tsm.uv_object, io.nearest_sampler));
+                    desc.push(tsm_array(&io.tsm.normal, io.nearest_sampler));
+                    (&self.tsd_tsm, maps.push(mat, d.model))
+                }
+                DrawMode::Tsm(_) | DrawMode::Baseline => (&self.baseline, mat.push(d.model)),
             };
             rec.bind_pipeline(p);
             rec.push_descriptors(p, &desc);

@@ -20,7 +20,7 @@ use crate::render::graph::PassRunner;
 use crate::render::passes::surface::ShadingInputs;
 use crate::render::passes::tsd::{BlurPass, CopyPass, DilatePass, MapIo, TsdPipelines, UvIo, UvRasterPass};
 use crate::scene::{Material, Object};
-use crate::vk::{raw, Buffer, Context, Frame, Image, ImageDesc, MemoryLocation, Recorder, Sampler, Usage, VkError, VkResult};
+use crate::vk::{raw, Buffer, Context, Frame, Image, ImageDesc, Recorder, Sampler, Usage, VkError, VkResult};
 
 /// Format of every TSD map. 16-bit float storage: the energy and profile tests bound its error.
 pub const MAP_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
@@ -55,8 +55,7 @@ pub fn is_normalized(g: &[Gaussian]) -> bool {
 
 /// The per-object maps and parameters of texture-space diffusion.
 pub struct TsdMaps {
-    /// Index of the object (and its draw) in the scene.
-    pub object: usize,
+    pub sss: Subsurface,
     pub res: u32,
     /// UV-space raster target (stretch once, irradiance each frame).
     pub raw: Image,
@@ -71,11 +70,6 @@ pub struct TsdMaps {
     /// R32_UINT: texels to the nearest texel owned by another chart; the final pass falls back to
     /// narrower levels where a blur's footprint would reach that far (seams).
     pub foreign_distance: Image,
-    pub uniforms: Buffer,
-    pub gaussians: Vec<Gaussian>,
-    /// Albedo factor for the TSD shaders (see `new`).
-    pub albedo_factor: Vec3,
-    pub mix: f32,
     /// Mean mm per texel over the atlas (surface area / covered texels), for the uncorrected blur.
     pub mean_mm_per_texel: f32,
     pub stretch_correction: bool,
@@ -89,24 +83,19 @@ impl TsdMaps {
     pub fn new(
         ctx: &Arc<Context>,
         upload: &mut Frame,
-        object_index: usize,
+        sss: Subsurface,
         object: &Object,
-        material: &Material,
-        gaussians: Vec<Gaussian>,
         settings: &TsdSettings,
     ) -> VkResult<TsdMaps> {
         let n = &object.name;
         let uvs = object.mesh.uvs.as_ref().ok_or_else(|| {
             VkError::Other(format!("object {n:?} has no UVs; texture-space diffusion needs them (make a UV set with tools/unwrap.py)"))
         })?;
-        if gaussians.is_empty() || gaussians.len() > MAX_GAUSSIANS {
-            return Err(VkError::Other(format!("object {n:?}: {} Gaussians; texture-space diffusion takes 1 to {MAX_GAUSSIANS}", gaussians.len())));
-        }
-        let res = settings.map_resolution.unwrap_or(object.map_resolution);
+        let res = sss.map_resolution;
         use raw::ImageUsageFlags as U;
         let st = U::STORAGE;
-        let levels = (0..gaussians.len()).map(|i| map_image(ctx, res, st, &format!("tsd[{n}].level{i}"))).collect::<VkResult<Vec<_>>>()?;
-        let stretch_levels = (0..gaussians.len()).map(|i| map_image(ctx, res, st, &format!("tsd[{n}].stretch{i}"))).collect::<VkResult<Vec<_>>>()?;
+        let levels = (0..sss.gaussians.len()).map(|i| map_image(ctx, res, st, &format!("tsd[{n}].level{i}"))).collect::<VkResult<Vec<_>>>()?;
+        let stretch_levels = (0..sss.gaussians.len()).map(|i| map_image(ctx, res, st, &format!("tsd[{n}].stretch{i}"))).collect::<VkResult<Vec<_>>>()?;
 
         // On the CPU: the gutter dilation map, each texel's distance to another chart's texels,
         // and the atlas's mean texel size.
@@ -122,33 +111,8 @@ impl TsdMaps {
         let area = world_area(&object.mesh.positions, &object.mesh.indices, object.transform);
         let mean_mm_per_texel = (area / covered_count).sqrt();
 
-        // Colour: a normalized (shape-only) set takes it from the albedo texture or, without one,
-        // from the material's R_d; a physical set (weights = R_d) only takes the albedo tint.
-        // A textured material uses its texture as the colour, so a physical set is normalized.
-        let normalized = is_normalized(&gaussians);
-        let mut g = gaussians.clone();
-        if material.albedo_texture.is_some() && !normalized {
-            let s = g.iter().fold(Vec3::ZERO, |a, g| a + g.weight).max(Vec3::splat(1e-6));
-            for x in &mut g {
-                x.weight /= s;
-            }
-        }
-        let albedo_factor = if material.albedo_texture.is_some() {
-            material.albedo
-        } else if normalized {
-            material.diffuse_albedo()
-        } else {
-            material.albedo
-        };
-        let mut u = TsdUniforms::default();
-        for (i, x) in g.iter().enumerate() {
-            u.weights[i] = [x.weight.x, x.weight.y, x.weight.z, x.variance];
-        }
-        u.params = [g.len() as f32, settings.albedo_mix, 0.0, 0.0];
-        let uniforms = Buffer::with_data(ctx, bytemuck::bytes_of(&u), raw::BufferUsageFlags::UNIFORM_BUFFER, &format!("tsd[{n}].uniforms"))?;
-        let _ = MemoryLocation::CpuToGpu;
         Ok(TsdMaps {
-            object: object_index,
+            sss,
             res,
             raw: map_image(ctx, res, U::COLOR_ATTACHMENT, &format!("tsd[{n}].raw"))?,
             dilated: map_image(ctx, res, st, &format!("tsd[{n}].dilated"))?,
@@ -158,21 +122,13 @@ impl TsdMaps {
             stretch_levels,
             nearest,
             foreign_distance,
-            uniforms,
-            gaussians: g,
-            albedo_factor,
-            mix: settings.albedo_mix,
             mean_mm_per_texel,
             stretch_correction: settings.stretch_correction,
         })
     }
 
-    /// Push constants for the TSD shaders: the material's, with the TSD albedo factor and mix.
     pub fn push(&self, mat: &GpuMaterial, model: Mat4) -> SurfacePush {
-        let mut p = mat.push(model);
-        p.albedo = [self.albedo_factor.x, self.albedo_factor.y, self.albedo_factor.z, 1.0];
-        p.params[3] = self.mix;
-        p
+        self.sss.push(mat, model)
     }
 
     /// Records the blur chain from `src0` into `out` (one level per Gaussian). `stretch_of(i)`
@@ -189,7 +145,7 @@ impl TsdMaps {
         stretch_of: &dyn Fn(usize) -> &'a Image,
     ) -> VkResult<()> {
         let mut prev_v = 0.0f32;
-        for (i, g) in self.gaussians.iter().enumerate() {
+        for (i, g) in self.sss.gaussians.iter().enumerate() {
             let dv = (g.variance - prev_v).max(0.0);
             prev_v = g.variance;
             let src = if i == 0 { src0 } else { &out[i - 1] };
@@ -197,7 +153,7 @@ impl TsdMaps {
             for (dir, d, from, to) in [("u", [1.0, 0.0], src, &self.temp), ("v", [0.0, 1.0], &self.temp, &out[i])] {
                 let pass = BlurPass {
                     pipelines,
-                    name: format!("tsd.{what}[{}].{i}.{dir}", self.object),
+                    name: format!("tsd.{what}[{}].{i}.{dir}", self.sss.object),
                     push: BlurPush {
                         direction: d,
                         sigma_mm: dv.sqrt(),
@@ -216,9 +172,9 @@ impl TsdMaps {
     pub fn record_stretch<'a>(&'a self, runner: &mut PassRunner, rec: &mut Recorder, pipelines: &TsdPipelines, shading: &'a ShadingInputs<'a>, samplers: &TsdSamplers<'a>) -> VkResult<()> {
         runner.assume(&self.nearest, Usage::SampledAny);
         runner.assume(&self.foreign_distance, Usage::SampledAny);
-        runner.run(rec, &UvRasterPass { pipelines, object: self.object, irradiance: false }, &UvIo { shading, maps: self })?;
+        runner.run(rec, &UvRasterPass { pipelines, object: self.sss.object, irradiance: false }, &UvIo { shading, maps: self })?;
         let io = MapIo { src: &self.raw, dst: &self.stretch_dilated, aux: Some(&self.nearest), sampler: samplers.linear, nearest_sampler: samplers.nearest };
-        runner.run(rec, &DilatePass { pipelines, name: format!("tsd.stretch_dilate[{}]", self.object) }, &io)?;
+        runner.run(rec, &DilatePass { pipelines, name: format!("tsd.stretch_dilate[{}]", self.sss.object) }, &io)?;
         self.record_chain(runner, rec, pipelines, samplers, "stretch_blur", &self.stretch_dilated, &self.stretch_levels, &|i| {
             if i == 0 {
                 &self.stretch_dilated
@@ -238,12 +194,12 @@ impl TsdMaps {
         samplers: &TsdSamplers<'a>,
         reference_copy: bool,
     ) -> VkResult<()> {
-        runner.run(rec, &UvRasterPass { pipelines, object: self.object, irradiance: true }, &UvIo { shading, maps: self })?;
+        runner.run(rec, &UvRasterPass { pipelines, object: self.sss.object, irradiance: true }, &UvIo { shading, maps: self })?;
         let io = MapIo { src: &self.raw, dst: &self.dilated, aux: Some(&self.nearest), sampler: samplers.linear, nearest_sampler: samplers.nearest };
-        runner.run(rec, &DilatePass { pipelines, name: format!("tsd.dilate[{}]", self.object) }, &io)?;
+        runner.run(rec, &DilatePass { pipelines, name: format!("tsd.dilate[{}]", self.sss.object) }, &io)?;
         if reference_copy {
             let io = MapIo { src: &self.dilated, dst: &self.temp, aux: None, sampler: samplers.linear, nearest_sampler: samplers.nearest };
-            runner.run(rec, &CopyPass { pipelines, name: format!("tsd.copy[{}]", self.object) }, &io)?;
+            runner.run(rec, &CopyPass { pipelines, name: format!("tsd.copy[{}]", self.sss.object) }, &io)?;
         }
         self.record_chain(runner, rec, pipelines, samplers, "blur", &self.dilated, &self.levels, &|i| {
             if i == 0 {
@@ -253,6 +209,83 @@ impl TsdMaps {
             }
         })
     }
+}
+
+/// A subsurface object's scattering parameters, shared by every technique: its Gaussian set (as
+/// used), the albedo factor the SSS shaders use, the pre-scatter mix, and the uniform block
+/// (weights, variances, translucency weights).
+pub struct Subsurface {
+    /// Index of the object (and its draw) in the scene.
+    pub object: usize,
+    pub gaussians: Vec<Gaussian>,
+    pub albedo_factor: Vec3,
+    pub mix: f32,
+    /// Resolution of the object's texture-space maps.
+    pub map_resolution: u32,
+    pub uniforms: Buffer,
+}
+
+impl Subsurface {
+    pub fn new(ctx: &Arc<Context>, object_index: usize, object: &Object, material: &Material, gaussians: Vec<Gaussian>, settings: &TsdSettings) -> VkResult<Self> {
+        let mix = settings.albedo_mix;
+        let res = settings.map_resolution.unwrap_or(object.map_resolution);
+        let n = &object.name;
+        if gaussians.is_empty() || gaussians.len() > MAX_GAUSSIANS {
+            return Err(VkError::Other(format!("object {n:?}: {} Gaussians; subsurface techniques take 1 to {MAX_GAUSSIANS}", gaussians.len())));
+        }
+        let settings_mix = mix;
+        // Colour: a normalized (shape-only) set takes it from the albedo texture or, without one,
+        // from the material's R_d; a physical set (weights = R_d) only takes the albedo tint.
+        // A textured material uses its texture as the colour, so a physical set is normalized.
+        let normalized = is_normalized(&gaussians);
+        let mut g = gaussians.clone();
+        if material.albedo_texture.is_some() && !normalized {
+            let s = g.iter().fold(Vec3::ZERO, |a, g| a + g.weight).max(Vec3::splat(1e-6));
+            for x in &mut g {
+                x.weight /= s;
+            }
+        }
+        let albedo_factor = if material.albedo_texture.is_some() {
+            material.albedo
+        } else if normalized {
+            material.diffuse_albedo()
+        } else {
+            material.albedo
+        };
+        let transmit = translucency_weights(material, &g);
+        let mut u = TsdUniforms::default();
+        for (i, x) in g.iter().enumerate() {
+            u.weights[i] = [x.weight.x, x.weight.y, x.weight.z, x.variance];
+            u.transmit[i] = [transmit[i].x, transmit[i].y, transmit[i].z, 0.0];
+        }
+        u.params = [g.len() as f32, settings_mix, res as f32, 0.0];
+        let uniforms = Buffer::with_data(ctx, bytemuck::bytes_of(&u), raw::BufferUsageFlags::UNIFORM_BUFFER, &format!("tsd[{n}].uniforms"))?;
+        Ok(Subsurface { object: object_index, gaussians: g, albedo_factor, mix, map_resolution: res, uniforms })
+    }
+
+    /// Push constants for the SSS shaders: the material's, with the SSS albedo factor, the mix
+    /// and the object index.
+    pub fn push(&self, mat: &GpuMaterial, model: Mat4) -> SurfacePush {
+        let mut p = mat.push(model);
+        p.albedo = [self.albedo_factor.x, self.albedo_factor.y, self.albedo_factor.z, 1.0];
+        p.params[3] = self.mix;
+        p.extra[1] = self.object as u32;
+        p
+    }
+}
+
+/// Translucency weights for a Gaussian set (see `profiles::translucency`): fitted so that light
+/// through a uniformly lit slab follows the multipole's T(d), relative to the set's own scale (a
+/// physical set's weights are R_d; a normalized set's colour comes from the albedo, so its
+/// target is T(d) / R_d).
+pub fn translucency_weights(material: &Material, g: &[Gaussian]) -> Vec<Vec3> {
+    use crate::profiles::{translucency, Material as Phys, Model};
+    let Ok(m) = Phys::new(material.sigma_a, material.sigma_s_prime, material.eta) else {
+        return vec![Vec3::ZERO; g.len()];
+    };
+    let scale = if is_normalized(g) { Model::BetterDipole.total(&m).max(Vec3::splat(1e-4)).recip() } else { Vec3::ONE };
+    let v: Vec<f32> = g.iter().map(|g| g.variance).collect();
+    translucency::fit_weights(&m, &v, scale)
 }
 
 /// Samplers the TSD passes use.

@@ -1,0 +1,48 @@
+#version 450
+// Translucent shadow map texel (Dachsbacher & Stamminger 2003): the light-facing surface's
+// position and distance to the light (mm), its UV and object, its normal, and the flux that
+// enters it: irradiance (shadowed by opaque occluders, Fresnel-transmitted, pre-scatter albedo)
+// times the surface area the texel covers.
+#include "frame.glsl"
+
+layout(set = 0, binding = 1) uniform sampler2D albedo_tex;
+layout(set = 0, binding = 2) uniform sampler2D normal_tex;
+layout(set = 0, binding = 3) uniform sampler2D roughness_tex;
+layout(set = 0, binding = 4) uniform sampler2D specular_tex;
+layout(set = 0, binding = 5) uniform sampler2DShadow shadow_maps[MAX_LIGHTS];
+
+#include "brdf.glsl"
+#include "lights.glsl"
+#include "material.glsl"
+#include "tsm.glsl"
+
+layout(location = 0) in vec3 in_world;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+layout(location = 3) in vec4 in_tangent;
+
+layout(location = 0) out vec4 out_position;   // world xyz, distance to the light
+layout(location = 1) out vec4 out_uv_object;  // map coordinate t = (u, 1 - v), object index, 1
+layout(location = 2) out vec4 out_normal;     // world normal facing the light
+layout(location = 3) out vec4 out_flux;       // rgb: flux entering (irradiance x area), a: area mm^2
+
+void main() {
+    int li = int(pc.extra.x);
+    vec3 l;
+    vec3 e;
+    light_at(li, in_world, l, e);
+    SurfacePoint s = surface_point(in_world, in_normal, in_uv, in_tangent, true);
+    vec3 n = s.n;
+    if (dot(n, l) < 0.0) {
+        n = -n;
+    }
+    float n_dot_l = max(dot(n, l), 0.0);
+    float f0 = f0_from_eta(pc.params.y);
+    float t_in = 1.0 - s.spec_scale * fresnel_schlick(n_dot_l, f0);
+    float area = min(length(cross(dFdx(in_world), dFdy(in_world))), 1e4);
+    vec3 irradiance = e * n_dot_l * t_in * shadow_at(li, in_world, n) * pow(s.albedo, vec3(pc.params.w));
+    out_position = vec4(in_world, light_distance(li, in_world));
+    out_uv_object = vec4(in_uv.x, 1.0 - in_uv.y, float(pc.extra.y), 1.0);
+    out_normal = vec4(n, 1.0);
+    out_flux = vec4(irradiance * area, area);
+}
