@@ -8,6 +8,7 @@ fn main() -> std::process::ExitCode {
         Command::Render(args) => lucent::app::headless::run(args),
         Command::Profile(args) => lucent::app::profile_cmd::run_profile(args),
         Command::Fit(args) => lucent::app::profile_cmd::run_fit(args),
+        Command::Bench(args) => lucent::app::bench::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -21,6 +21,8 @@ pub enum Command {
     Profile(crate::app::profile_cmd::ProfileArgs),
     /// Fit a sum of Gaussians to a profile and write a fit file.
     Fit(crate::app::profile_cmd::FitArgs),
+    /// Time every pass over many frames per technique (median/min/max GPU ms, optional JSON).
+    Bench(crate::app::bench::BenchArgs),
 }
 
 /// Options shared by everything that opens a Vulkan device.
