@@ -78,7 +78,8 @@ fn bench_both_techniques_writes_consistent_json() {
         // The frame total is the per-frame sum of the passes.
         let (lo, _, hi) = stats(&run["frame_gpu"], &format!("{t} frame_gpu"));
         assert!(lo >= sum_lo - 1e-9 && hi <= sum_hi + 1e-9 && lo > 0.0, "{t}: frame {lo}..{hi}, passes {sum_lo}..{sum_hi}");
-        stats(&run["frame_wall"], &format!("{t} frame_wall"));
+        let (_, wall, _) = stats(&run["frame_wall"], &format!("{t} frame_wall"));
+        assert!((f(run, "gpu_coverage_of_wall") - f(&run["frame_gpu"], "median_ms") / wall).abs() < 1e-9);
 
         let tsd_objects = run["tsd_objects"].as_array().unwrap();
         if t == "baseline" {

@@ -122,6 +122,9 @@ pub struct TechniqueRun {
     pub frame_gpu: Stats,
     /// Host wall-clock time of `Renderer::render` (submit, wait, readback, conversion).
     pub frame_wall: Stats,
+    /// frame_gpu median over frame_wall median. Far below 1 means the timestamps miss work
+    /// (lavapipe: compute dispatches read near zero), so per-pass times are not to be trusted.
+    pub gpu_coverage_of_wall: f64,
     pub tsd_objects: Vec<TsdObjectStats>,
 }
 
@@ -138,6 +141,9 @@ pub struct BenchReport {
     pub frames: u32,
     pub runs: Vec<TechniqueRun>,
 }
+
+/// Below this share of the wall-clock frame, the table warns that the timestamps miss work.
+const LOW_COVERAGE: f64 = 0.7;
 
 fn technique_name(t: Technique) -> String {
     t.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_else(|| format!("{t:?}"))
@@ -206,7 +212,9 @@ pub fn analyse(technique: &str, frames: &[Vec<(String, f64)>], wall_ms: &[f64], 
             chain_share_of_frame: chain_total.median_ms / frame_gpu.median_ms,
         });
     }
-    Ok(TechniqueRun { technique: technique.to_string(), passes, groups, frame_gpu, frame_wall: Stats::of(wall_ms), tsd_objects })
+    let frame_wall = Stats::of(wall_ms);
+    let gpu_coverage_of_wall = frame_gpu.median_ms / frame_wall.median_ms;
+    Ok(TechniqueRun { technique: technique.to_string(), passes, groups, frame_gpu, frame_wall, gpu_coverage_of_wall, tsd_objects })
 }
 
 /// The human-readable report.
@@ -236,6 +244,14 @@ pub fn format_table(r: &BenchReport, scene: &Scene) -> String {
         }
         row(&mut s, "frame total (GPU, sum of passes)", &run.frame_gpu);
         row(&mut s, "frame wall-clock (host)", &run.frame_wall);
+        if run.gpu_coverage_of_wall < LOW_COVERAGE {
+            let _ = writeln!(
+                s,
+                "  warning: the passes' GPU times sum to only {:.0} % of the wall-clock frame: the timestamps miss\n  \
+                 work (on lavapipe compute passes read near zero), so per-pass times and blur/copy ratios are unreliable",
+                100.0 * run.gpu_coverage_of_wall
+            );
+        }
         for o in &run.tsd_objects {
             let _ = writeln!(s, "  tsd object {} ({}, {}² map): copy reference tsd.copy[{}] {:.3} ms", o.object, o.name, o.map_resolution, o.object, o.copy_median_ms);
             let _ = writeln!(s, "    {:<32} {:>9} {:>11}", "blur pass", "median", "blur/copy");
@@ -397,6 +413,7 @@ mod tests {
         assert_eq!((o.object, o.name.as_str(), o.map_resolution), (0, "sphere", 256));
         assert_eq!(o.blurs.iter().map(|b| b.ratio_to_copy).collect::<Vec<_>>(), vec![2.0, 3.0]);
         assert!((o.chain_share_of_frame - 0.5).abs() < 1e-12);
+        assert!((r.gpu_coverage_of_wall - 1.5).abs() < 1e-12);
         let mut odd = frames.clone();
         odd[1].pop();
         assert!(analyse("tsd", &odd, &[1.0; 3], &scene, None).is_err());
