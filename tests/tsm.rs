@@ -1,0 +1,143 @@
+//! Translucent shadow maps, physically: a wedge whose thickness rises linearly from 0.5 to 10 mm,
+//! lit from behind; the transmitted radiance read along it in millimetres follows the slab
+//! transmittance target, and an opaque plate between light and wedge removes it.
+
+mod common;
+
+use std::sync::Arc;
+
+use glam::{Mat4, Vec3, Vec4};
+use lucent::profiles::{sog, translucency, Material as Phys};
+use lucent::render::{RenderOptions, RenderedImage, Technique};
+use lucent::scene::procedural::Shape;
+use lucent::scene::{Camera, Light, LightKind, Material, Object, Scene};
+
+const LENGTH: f32 = 100.0;
+const WIDTH: f32 = 40.0;
+const T0: f32 = 0.5;
+const T1: f32 = 10.0;
+const E: f32 = 2.0;
+
+fn marble() -> Phys {
+    // eta = 1: no Fresnel and no specular, so the radiance is the transmitted exitance / pi.
+    Phys::jensen("marble", 1.0).unwrap()
+}
+
+fn object(name: &str, shape: Shape, transform: Mat4, material: usize) -> Object {
+    Object { name: name.into(), mesh: Arc::new(shape.mesh()), transform, material, map_resolution: 512, mesh_path: None, shape: Some(shape) }
+}
+
+fn wedge_scene(with_plate: bool) -> Scene {
+    let p = marble();
+    let mut m = Material::new("marble", p.sigma_a, p.sigma_s_prime);
+    m.eta = 1.0;
+    m.sog = Some(sog::fit_cached("better-dipole", 6, &p, &sog::cache_dir()).unwrap());
+    let mut plate_mat = Material::new("plate", Vec3::splat(1.0), Vec3::splat(9.0));
+    plate_mat.eta = 1.0;
+    let mut objects = vec![object("wedge", Shape::Wedge { length: LENGTH, width: WIDTH, t0: T0, t1: T1 }, Mat4::IDENTITY, 0)];
+    if with_plate {
+        let plate = Shape::Box { size: Vec3::new(160.0, 2.0, 80.0) };
+        objects.push(object("plate", plate, Mat4::from_translation(Vec3::new(0.0, -30.0, 0.0)), 1));
+    }
+    let mut camera = Camera::new(Vec3::new(0.0, 300.0, 0.0), Vec3::new(0.0, 5.0, 0.0), 24.0);
+    camera.up = -Vec3::Z;
+    Scene {
+        name: "wedge".into(),
+        source: None,
+        camera,
+        width: 256,
+        height: 256,
+        materials: vec![m, plate_mat],
+        objects,
+        // From below, at normal incidence on the wedge's flat bottom face.
+        lights: vec![Light { kind: LightKind::Directional { direction: Vec3::Y }, color: Vec3::ONE, intensity: E, shadow_map_size: 1024, cast_shadows: true }],
+    }
+}
+
+fn render(scene: &Scene) -> RenderedImage {
+    let mut o = RenderOptions::for_scene(scene);
+    o.technique = Technique::TsdTsm;
+    o.ambient = Vec3::ZERO;
+    common::render_validated(scene, o)
+}
+
+fn thickness(x: f32) -> f32 {
+    T0 + (T1 - T0) * (x + LENGTH / 2.0) / LENGTH
+}
+
+/// Where the ray through pixel (px, py) meets the wedge's sloped top face.
+fn top_face_point(cam: &Camera, w: u32, h: u32, px: u32, py: u32) -> Vec3 {
+    let inv = (cam.proj(w as f32 / h as f32) * cam.view()).inverse();
+    let ndc = [(px as f32 + 0.5) / w as f32 * 2.0 - 1.0, (py as f32 + 0.5) / h as f32 * 2.0 - 1.0];
+    let a = inv * Vec4::new(ndc[0], ndc[1], 0.0, 1.0);
+    let b = inv * Vec4::new(ndc[0], ndc[1], 1.0, 1.0);
+    let (a, b) = (a.truncate() / a.w, b.truncate() / b.w);
+    let dir = b - a;
+    // y(s) = thickness(x(s)), linear in s.
+    let k = (T1 - T0) / LENGTH;
+    let s = (T0 + k * (a.x + LENGTH / 2.0) - a.y) / (dir.y - k * dir.x);
+    a + dir * s
+}
+
+/// (thickness mm, pi L / E) along the wedge's centre line, away from its ends and sides.
+fn transmission_along_wedge(img: &RenderedImage, cam: &Camera) -> Vec<(f32, Vec3)> {
+    let mut bins: Vec<(f32, Vec3, u32)> = vec![(0.0, Vec3::ZERO, 0); 20];
+    for y in 0..img.height {
+        for x in 0..img.width {
+            let p = top_face_point(cam, img.width, img.height, x, y);
+            if p.z.abs() > 3.0 || p.x.abs() > LENGTH / 2.0 - 5.0 {
+                continue;
+            }
+            let b = (((p.x + LENGTH / 2.0) / LENGTH) * 20.0) as usize;
+            let i = ((y * img.width + x) * 4) as usize;
+            let c = Vec3::new(img.hdr_rgba32f[i], img.hdr_rgba32f[i + 1], img.hdr_rgba32f[i + 2]);
+            bins[b.min(19)].0 += thickness(p.x);
+            bins[b.min(19)].1 += c * std::f32::consts::PI / E;
+            bins[b.min(19)].2 += 1;
+        }
+    }
+    bins.into_iter().filter(|b| b.2 > 0).map(|(d, c, n)| (d / n as f32, c / n as f32)).collect()
+}
+
+/// The transmitted fraction must follow the multipole slab's T(d) within 15% relative or 0.02
+/// absolute. What it covers: the translucency weights fit T(d) within 10% / 0.025 (unit test in
+/// profiles::translucency; the worst is the thick end, where Gaussians in d fall faster than the
+/// slab's exponential tail); the 5x5 thickness filter averages the sloped face over +-2 TSM
+/// texels (0.2 mm of thickness); 16-bit maps. Getting the convention or units wrong lands far
+/// outside: exp(-d^2/v) instead of exp(-d^2/2v) loses 20-60% beyond 2 mm (checked in the unit
+/// test), and a thickness in other units than mm (or along the wrong axis) misses by more.
+#[test]
+fn wedge_transmission_follows_the_slab_target() {
+    let scene = wedge_scene(false);
+    let img = render(&scene);
+    let along = transmission_along_wedge(&img, &scene.camera);
+    assert!(along.len() >= 15, "too few samples along the wedge: {}", along.len());
+    let m = marble();
+    let mut report = String::new();
+    let mut worst = 0.0f32;
+    for (d, got) in &along {
+        let want = translucency::target(&m, *d);
+        let err = (*got - want).abs();
+        let ok = err.cmple(want * 0.15).all() || err.max_element() < 0.02;
+        report += &format!("d {d:5.2} mm: got {:.4} {:.4} {:.4}  slab {:.4} {:.4} {:.4} {}\n", got.x, got.y, got.z, want.x, want.y, want.z, if ok { "" } else { "<-- off" });
+        if !ok {
+            worst = worst.max(err.max_element());
+        }
+    }
+    eprintln!("{report}");
+    assert!(worst == 0.0, "transmission off the target:\n{report}");
+    // And it falls with thickness: the thin end transmits several times the thick end.
+    assert!(along.first().unwrap().1.x > 3.0 * along.last().unwrap().1.x, "{report}");
+}
+
+/// An opaque plate between the light and the wedge: no light may come through.
+#[test]
+fn occluder_removes_transmitted_light() {
+    let scene = wedge_scene(true);
+    let img = render(&scene);
+    let along = transmission_along_wedge(&img, &scene.camera);
+    assert!(along.len() >= 15);
+    for (d, got) in &along {
+        assert!(got.max_element() < 0.005, "light leaks through the plate at d = {d:.2} mm: {got:?}");
+    }
+}
