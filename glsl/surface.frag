@@ -21,6 +21,20 @@ layout(set = 0, binding = 8) uniform sampler2D stretch_map;
 layout(set = 0, binding = 9) uniform usampler2D foreign_distance;
 #endif
 
+#ifdef TSM_GATHER
+#include "tsd.glsl"
+#define TSM_LEVELS 7
+layout(set = 0, binding = 6, std140) uniform SssBlock {
+    TsdParams tsd;
+};
+// Level 0 is the TSM itself (flux: rgb flux, a area; position: xyz); levels 1.. are in atlases.
+layout(set = 0, binding = 7) uniform sampler2D tsm_flux0[MAX_LIGHTS];
+layout(set = 0, binding = 8) uniform sampler2D tsm_pos0[MAX_LIGHTS];
+layout(set = 0, binding = 9) uniform sampler2D tsm_flux_atlas[MAX_LIGHTS];
+layout(set = 0, binding = 10) uniform sampler2D tsm_pos_atlas[MAX_LIGHTS];
+#include "tsm_atlas.glsl"
+#endif
+
 #ifdef TSM_BACK
 layout(set = 0, binding = 10) uniform sampler2D tsm_position[MAX_LIGHTS];
 layout(set = 0, binding = 11) uniform sampler2D tsm_uv_object[MAX_LIGHTS];
@@ -31,6 +45,64 @@ layout(set = 0, binding = 12) uniform sampler2D tsm_normal[MAX_LIGHTS];
 #include "lights.glsl"
 #include "material.glsl"
 #include "tsm.glsl"
+
+#ifdef TSM_GATHER
+// Sum of Gaussians R(r) for a source spread over `area` mm^2: each Gaussian widened by the
+// variance of a square of that area (area / 12 per axis), so sparse samples keep their energy.
+vec3 profile(float r2, float area) {
+    vec3 sum = vec3(0.0);
+    int k = int(tsd.params.x);
+    for (int i = 0; i < k; i++) {
+        float v = tsd.weights[i].a + area / 12.0;
+        sum += tsd.weights[i].rgb * exp(-r2 / (2.0 * v)) / (2.0 * PI * v);
+    }
+    return sum;
+}
+
+// Dachsbacher & Stamminger 2003: the exitance at `world` gathered from every light's TSM,
+// hierarchically. At level l the samples are the 6x6 texels that are children of the 3x3 block
+// around the point one level up, minus the 3x3 block around it at level l (already covered by
+// the finer levels), so every texel of the map is counted exactly once, finely near the point.
+vec3 gathered_exitance(vec3 world) {
+    vec3 m = vec3(0.0);
+    int count = int(frame.camera_position.w);
+    for (int li = 0; li < count; li++) {
+        if (frame.lights[li].shadow_params.w < 0.5) {
+            continue;
+        }
+        vec2 uv;
+        if (!tsm_project(li, world, uv)) {
+            continue;
+        }
+        int size0 = textureSize(tsm_flux0[li], 0).x;
+        for (int l = 0; l < TSM_LEVELS; l++) {
+            ivec2 size = ivec2(size0 >> l);
+            ivec2 o = tsm_atlas_offset(l, size0);
+            ivec2 c = ivec2(uv * vec2(size));
+            ivec2 c_up = c / 2;
+            ivec2 lo = 2 * (c_up - 1);
+            for (int y = 0; y < 6; y++) {
+                for (int x = 0; x < 6; x++) {
+                    ivec2 q = lo + ivec2(x, y);
+                    if (l > 0 && all(lessThanEqual(abs(q - c), ivec2(1)))) {
+                        continue;
+                    }
+                    if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
+                        continue;
+                    }
+                    vec4 f = l == 0 ? texelFetch(tsm_flux0[li], q, 0) : texelFetch(tsm_flux_atlas[li], o + q, 0);
+                    if (f.a <= 0.0) {
+                        continue;
+                    }
+                    vec3 d = (l == 0 ? texelFetch(tsm_pos0[li], q, 0).xyz : texelFetch(tsm_pos_atlas[li], o + q, 0).xyz) - world;
+                    m += f.rgb * profile(dot(d, d), f.a);
+                }
+            }
+        }
+    }
+    return m;
+}
+#endif
 
 #ifdef TSM_BACK
 // Light through the object from its light-facing side (d'Eon et al. 2007, modified TSM): for
@@ -148,6 +220,8 @@ void main() {
     exitance += transmitted_exitance(in_world, s.n, t, mm_per_texel);
 #endif
     color += exitance * pow(s.albedo, vec3(1.0 - tsd.params.y)) * t_out / PI;
+#elif defined(TSM_GATHER)
+    color += gathered_exitance(in_world) * pow(s.albedo, vec3(1.0 - tsd.params.y)) * t_out / PI + frame.ambient.rgb * s.albedo;
 #else
     color += frame.ambient.rgb * s.albedo;
 #endif
@@ -161,7 +235,7 @@ void main() {
         }
         float sh = shadow_at(i, in_world, s.n);
         float spec = s.spec_scale * specular_term(s.n, v, l, s.roughness, f0);
-#ifdef TSD
+#if defined(TSD) || defined(TSM_GATHER)
         color += e * sh * vec3(spec);
 #else
         float t_in = 1.0 - s.spec_scale * fresnel_schlick(n_dot_l, f0);

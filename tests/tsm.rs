@@ -141,3 +141,32 @@ fn occluder_removes_transmitted_light() {
         assert!(got.max_element() < 0.005, "light leaks through the plate at d = {d:.2} mm: {got:?}");
     }
 }
+
+/// The stand-alone TSM (no UVs) is an independent estimate: it integrates the material's
+/// profile over the light-facing surface at 3D distance, so through the wedge it must give
+/// E/pi sum_i w_i exp(-d^2 / 2 v_i) (the profile of a semi-infinite medium evaluated across the
+/// thickness, which is below the slab's T(d) at several mm: the far face is not modelled).
+/// Tolerance 10% relative or 0.01 (measured: within 5%): the hierarchy's coarse levels stand for 2^l x 2^l texels by
+/// their mean position and widened Gaussians, and the finite map reach (about 15 mm at the top
+/// level) clips the widest Gaussian's tail (sigma 6 mm) beyond 2.5 sigma.
+#[test]
+fn standalone_tsm_gives_the_profile_across_the_thickness() {
+    let scene = wedge_scene(false);
+    let mut o = RenderOptions::for_scene(&scene);
+    o.technique = Technique::Tsm;
+    o.ambient = Vec3::ZERO;
+    let img = common::render_validated(&scene, o);
+    let along = transmission_along_wedge(&img, &scene.camera);
+    let g = scene.materials[0].sog.clone().unwrap();
+    let mut report = String::new();
+    let mut bad = 0;
+    for (d, got) in &along {
+        let want: Vec3 = g.iter().map(|g| g.weight * (-d * d / (2.0 * g.variance)).exp()).sum();
+        let err = (*got - want).abs();
+        let ok = err.cmple(want * 0.10).all() || err.max_element() < 0.01;
+        bad += (!ok) as usize;
+        report += &format!("d {d:5.2} mm: got {:.4} {:.4} {:.4}  sog(d) {:.4} {:.4} {:.4} {}\n", got.x, got.y, got.z, want.x, want.y, want.z, if ok { "" } else { "<-- off" });
+    }
+    eprintln!("{report}");
+    assert!(along.len() >= 15 && bad == 0, "stand-alone TSM off:\n{report}");
+}

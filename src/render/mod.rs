@@ -29,7 +29,7 @@ use passes::tsd::TsdPipelines;
 use crate::scene::LightKind;
 use gpu_scene::upload_image;
 use passes::surface::{DrawMode, TsmInputs};
-use passes::tsm::{TsmIo, TsmPass, TsmPipeline};
+use passes::tsm::{TsmIo, TsmMipPass, TsmPass, TsmPipeline, TSM_LEVELS};
 use tsd::{Subsurface, TsdMaps, TsdSamplers, TsdSettings};
 
 /// Rendering technique.
@@ -216,14 +216,15 @@ impl Renderer {
                     )));
                 }
                 let Some(m) = m else { continue };
-                tsm_passes.push(TsmPass::new(ctx, &tsm_pipeline, i, l.shadow_map_size.min(2048), *m, sss_draws.clone())?);
+                let hierarchy = technique == Technique::Tsm;
+                tsm_passes.push(TsmPass::new(ctx, &tsm_pipeline, i, l.shadow_map_size.min(2048), *m, sss_draws.clone(), hierarchy)?);
                 frame_data.lights[i].shadow_params[3] = 1.0;
             }
         }
         let dummy_map = upload_image(ctx, &mut upload, ImageDesc::new_2d(1, 1, raw::Format::R16G16B16A16_SFLOAT, raw::ImageUsageFlags::SAMPLED), &[0u8; 8], "dummy.map")?;
         drop(upload);
         let tsd_pipelines = if tsd_maps.is_empty() { None } else { Some(TsdPipelines::new(ctx)?) };
-        let max_scopes = 16 + 2 * tsm_passes.len() as u32 + tsd_maps.iter().map(|m| 4 + 4 * m.sss.gaussians.len() as u32).sum::<u32>();
+        let max_scopes = 16 + (1 + TSM_LEVELS as u32) * tsm_passes.len() as u32 + tsd_maps.iter().map(|m| 4 + 4 * m.sss.gaussians.len() as u32).sum::<u32>();
         let mut r = Renderer {
             frame: Frame::new(ctx, max_scopes, "frame")?,
             runner: PassRunner::new(),
@@ -331,6 +332,11 @@ impl Renderer {
         let mut modes: Vec<DrawMode> = vec![DrawMode::Baseline; self.scene.draws.len()];
         for (t, pushes) in self.tsm_passes.iter().zip(tsm_pushes) {
             runner.run(&mut rec, t, &TsmIo { shading: &shading, pushes })?;
+            if t.atlas.is_some() {
+                for level in 1..TSM_LEVELS {
+                    runner.run(&mut rec, &TsmMipPass { tsm: t, level }, &&self.nearest_sampler)?;
+                }
+            }
         }
         if let Some(pipelines) = &self.tsd_pipelines {
             for m in &self.tsd_maps {
@@ -341,11 +347,23 @@ impl Renderer {
         for s in &self.subsurface {
             modes[s.object] = DrawMode::Tsm(s);
         }
-        let mut tsm = TsmInputs { position: [&self.dummy_map; MAX_LIGHTS], uv_object: [&self.dummy_map; MAX_LIGHTS], normal: [&self.dummy_map; MAX_LIGHTS] };
+        let mut tsm = TsmInputs {
+            position: [&self.dummy_map; MAX_LIGHTS],
+            uv_object: [&self.dummy_map; MAX_LIGHTS],
+            normal: [&self.dummy_map; MAX_LIGHTS],
+            flux: [&self.dummy_map; MAX_LIGHTS],
+            flux_atlas: [&self.dummy_map; MAX_LIGHTS],
+            position_atlas: [&self.dummy_map; MAX_LIGHTS],
+        };
         for t in &self.tsm_passes {
             tsm.position[t.light_index] = &t.position;
             tsm.uv_object[t.light_index] = &t.uv_object;
             tsm.normal[t.light_index] = &t.normal;
+            tsm.flux[t.light_index] = &t.flux;
+            if let Some((f, p)) = &t.atlas {
+                tsm.flux_atlas[t.light_index] = f;
+                tsm.position_atlas[t.light_index] = p;
+            }
         }
         let surface_io = SurfaceIo { shading, modes, tsm, level_sampler: &self.linear_sampler, nearest_sampler: &self.nearest_sampler, hdr: &t.hdr, depth: &t.depth };
         runner.run(&mut rec, &self.surface, &surface_io)?;

@@ -110,9 +110,11 @@ pub fn transition(prev: Option<ImageState>, next: Usage, preserve: bool) -> (Opt
         if prev.readers.contains(n.stage) {
             return (None, state_after(prev.readers, prev.last_write));
         }
+        // The source scope includes the stages that already read: the layout transition of
+        // their barrier is ordered before them, so this chains after it too.
         let (src_stage, src_access) = match prev.last_write {
-            Some(w) => (w.scope().stage, w.scope().access & write_bits()),
-            None => (p.stage, vk::AccessFlags2::NONE),
+            Some(w) => (w.scope().stage | prev.readers, w.scope().access & write_bits()),
+            None => (p.stage | prev.readers, vk::AccessFlags2::NONE),
         };
         let t = Transition { old_layout: p.layout, new_layout: n.layout, src_stage, src_access, dst_stage: n.stage, dst_access: n.access };
         return (Some(t), state_after(prev.readers, prev.last_write));
@@ -191,10 +193,23 @@ mod tests {
         let (_, s) = after(Some(s), Usage::SampledCompute, true);
         let (t, _) = after(Some(s), Usage::SampledFragment, true);
         let t = t.expect("barrier for the new reader");
-        assert_eq!(t.src_stage, vk::PipelineStageFlags2::COMPUTE_SHADER);
+        assert!(t.src_stage.contains(vk::PipelineStageFlags2::COMPUTE_SHADER));
         assert!(t.src_access.contains(vk::AccessFlags2::SHADER_STORAGE_WRITE));
         assert_eq!(t.dst_stage, vk::PipelineStageFlags2::FRAGMENT_SHADER);
         assert_eq!(t.old_layout, t.new_layout);
+    }
+
+    #[test]
+    fn new_reader_after_a_layout_transition_chains_after_it() {
+        // Colour attachment, sampled by compute (the barrier transitions the layout), then
+        // sampled by a fragment shader: the second barrier must wait for the compute stage,
+        // after which the transition is complete, not only for the attachment write.
+        let (_, s) = after(None, Usage::ColorAttachment, false);
+        let (_, s) = after(Some(s), Usage::SampledCompute, true);
+        let (t, _) = after(Some(s), Usage::SampledFragment, true);
+        let t = t.unwrap();
+        assert!(t.src_stage.contains(vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT));
+        assert_eq!(t.old_layout, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
     }
 
     #[test]

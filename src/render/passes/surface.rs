@@ -72,6 +72,7 @@ pub struct SurfacePass {
     baseline: Pipeline,
     tsd: Pipeline,
     tsd_tsm: Pipeline,
+    tsm: Pipeline,
     pub clear_color: [f32; 4],
 }
 
@@ -91,6 +92,10 @@ pub struct TsmInputs<'a> {
     pub position: [&'a Image; MAX_LIGHTS],
     pub uv_object: [&'a Image; MAX_LIGHTS],
     pub normal: [&'a Image; MAX_LIGHTS],
+    /// The stand-alone gather's inputs: level 0 flux, and the atlases of levels 1..
+    pub flux: [&'a Image; MAX_LIGHTS],
+    pub flux_atlas: [&'a Image; MAX_LIGHTS],
+    pub position_atlas: [&'a Image; MAX_LIGHTS],
 }
 
 pub struct SurfaceIo<'a> {
@@ -134,10 +139,12 @@ impl SurfacePass {
         let tsd_layout = material_layout(ctx, &tsd_bindings, "tsd_final.layout")?;
         let lights = BindingKind::Sampled { count: MAX_LIGHTS as u32 };
         let tsd_tsm_layout = material_layout(ctx, &[&tsd_bindings[..], &[lights, lights, lights]].concat(), "tsd_tsm_final.layout")?;
+        let tsm_layout = material_layout(ctx, &[BindingKind::Uniform, lights, lights, lights, lights], "tsm_final.layout")?;
         Ok(SurfacePass {
             baseline: camera_pipeline(ctx, &base_layout, "surface.pipeline", shaders::SURFACE_FRAG)?,
             tsd: camera_pipeline(ctx, &tsd_layout, "tsd_final.pipeline", shaders::TSD_FINAL_FRAG)?,
             tsd_tsm: camera_pipeline(ctx, &tsd_tsm_layout, "tsd_tsm_final.pipeline", shaders::TSD_TSM_FINAL_FRAG)?,
+            tsm: camera_pipeline(ctx, &tsm_layout, "tsm_final.pipeline", shaders::TSM_FINAL_FRAG)?,
             clear_color: [0.018, 0.02, 0.026, 1.0],
         })
     }
@@ -180,7 +187,8 @@ impl Pass for SurfacePass {
             }
         }
         if uses_tsm {
-            for i in io.tsm.position.iter().chain(&io.tsm.uv_object).chain(&io.tsm.normal) {
+            let t = &io.tsm;
+            for i in t.position.iter().chain(&t.uv_object).chain(&t.normal).chain(&t.flux).chain(&t.flux_atlas).chain(&t.position_atlas) {
                 v.push(Access::read(i, Usage::SampledFragment));
             }
         }
@@ -208,7 +216,15 @@ impl Pass for SurfacePass {
                     desc.push(tsm_array(&io.tsm.normal, io.nearest_sampler));
                     (&self.tsd_tsm, maps.push(mat, d.model))
                 }
-                DrawMode::Tsm(_) | DrawMode::Baseline => (&self.baseline, mat.push(d.model)),
+                DrawMode::Tsm(sss) => {
+                    desc.push(Descriptor::Uniform(&sss.uniforms));
+                    desc.push(tsm_array(&io.tsm.flux, io.nearest_sampler));
+                    desc.push(tsm_array(&io.tsm.position, io.nearest_sampler));
+                    desc.push(tsm_array(&io.tsm.flux_atlas, io.nearest_sampler));
+                    desc.push(tsm_array(&io.tsm.position_atlas, io.nearest_sampler));
+                    (&self.tsm, sss.push(mat, d.model))
+                }
+                DrawMode::Baseline => (&self.baseline, mat.push(d.model)),
             };
             rec.bind_pipeline(p);
             rec.push_descriptors(p, &desc);

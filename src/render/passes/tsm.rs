@@ -10,7 +10,7 @@ use glam::Mat4;
 use super::surface::{material_layout, ShadingInputs};
 use super::vertex_attributes;
 use crate::render::graph::{Access, Pass};
-use crate::vk::{raw, shaders, Context, GraphicsDesc, Image, ImageDesc, Pipeline, Recorder, Usage, VkResult};
+use crate::vk::{raw, shaders, BindingKind, Context, Descriptor, GraphicsDesc, Image, ImageDesc, Pipeline, PipelineLayout, Recorder, Sampler, Usage, VkError, VkResult};
 
 pub const POSITION_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 pub const UV_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
@@ -18,8 +18,14 @@ pub const NORMAL_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
 pub const FLUX_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
 const DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
 
+/// Levels of the TSM hierarchy the gather reads (level 0 = the map itself); must match
+/// TSM_LEVELS in surface.frag.
+pub const TSM_LEVELS: usize = 7;
+pub const MIP_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
+
 pub struct TsmPipeline {
     pipeline: Pipeline,
+    mip: Pipeline,
 }
 
 impl TsmPipeline {
@@ -44,7 +50,16 @@ impl TsmPipeline {
                 additive_blend: false,
             },
         )?;
-        Ok(TsmPipeline { pipeline })
+        let s1 = BindingKind::Sampled { count: 1 };
+        let mip_layout = Arc::new(PipelineLayout::new(
+            ctx,
+            raw::ShaderStageFlags::COMPUTE,
+            &[s1, s1, BindingKind::StorageImage, BindingKind::StorageImage],
+            8,
+            "tsm_mip.layout",
+        )?);
+        let mip = Pipeline::compute(ctx, &mip_layout, shaders::TSM_MIP_COMP, "tsm_mip.pipeline")?;
+        Ok(TsmPipeline { pipeline, mip })
     }
 }
 
@@ -58,14 +73,26 @@ pub struct TsmPass {
     pub normal: Image,
     pub flux: Image,
     depth: Image,
+    /// Levels 1.. of the hierarchy for the stand-alone gather, side by side in one atlas each
+    /// (flux, position; placement in glsl/common/tsm_atlas.glsl); `None` for tsd+tsm.
+    pub atlas: Option<(Image, Image)>,
     /// Draw indices of the subsurface objects.
     pub objects: Vec<usize>,
     pipeline: Arc<TsmPipeline>,
 }
 
 impl TsmPass {
-    pub fn new(ctx: &Arc<Context>, pipeline: &Arc<TsmPipeline>, light_index: usize, size: u32, light_clip: Mat4, objects: Vec<usize>) -> VkResult<Self> {
+    pub fn new(ctx: &Arc<Context>, pipeline: &Arc<TsmPipeline>, light_index: usize, size: u32, light_clip: Mat4, objects: Vec<usize>, hierarchy: bool) -> VkResult<Self> {
         use raw::ImageUsageFlags as U;
+        if hierarchy && size >> (TSM_LEVELS - 1) == 0 {
+            return Err(VkError::Other(format!("light #{}: a translucent shadow map needs shadow_map_size >= {}", light_index + 1, 1 << (TSM_LEVELS - 1))));
+        }
+        let atlas = if hierarchy {
+            let mk = |what: &str| Image::new(ctx, ImageDesc::new_2d(size * 3 / 4, size / 2, MIP_FORMAT, U::STORAGE | U::SAMPLED), &format!("tsm[{light_index}].{what}_levels"));
+            Some((mk("flux")?, mk("position")?))
+        } else {
+            None
+        };
         let color = U::COLOR_ATTACHMENT | U::SAMPLED | U::TRANSFER_SRC;
         let img = |format, what: &str| Image::new(ctx, ImageDesc::new_2d(size, size, format, color), &format!("tsm[{light_index}].{what}"));
         Ok(TsmPass {
@@ -77,6 +104,7 @@ impl TsmPass {
             normal: img(NORMAL_FORMAT, "normal")?,
             flux: img(FLUX_FORMAT, "flux")?,
             depth: Image::new(ctx, ImageDesc::new_2d(size, size, DEPTH_FORMAT, U::DEPTH_STENCIL_ATTACHMENT), &format!("tsm[{light_index}].depth"))?,
+            atlas,
             objects,
             pipeline: pipeline.clone(),
         })
@@ -125,5 +153,43 @@ impl Pass for TsmPass {
             rec.draw_indexed(m.index_count);
         }
         rec.end_rendering();
+    }
+}
+
+/// Builds one level of a light's TSM hierarchy (compute): level `level` from `level - 1`,
+/// summing flux and area and averaging positions by area.
+/// Reads: the TSM's flux and position (level 1) or the atlases (SampledCompute / storage).
+/// Writes: the level's region of the flux and position atlases.
+pub struct TsmMipPass<'p> {
+    pub tsm: &'p TsmPass,
+    pub level: usize,
+}
+
+impl Pass for TsmMipPass<'_> {
+    type Io<'a> = &'a Sampler;
+
+    fn name(&self) -> String {
+        format!("tsm.mip[{}].{}", self.tsm.light_index, self.level)
+    }
+
+    fn accesses<'a>(&'a self, _: &&'a Sampler) -> Vec<Access<'a>> {
+        let (af, ap) = self.tsm.atlas.as_ref().expect("hierarchy");
+        vec![
+            Access::read(&self.tsm.flux, Usage::SampledCompute),
+            Access::read(&self.tsm.position, Usage::SampledCompute),
+            Access::modify(af, Usage::StorageWriteCompute),
+            Access::modify(ap, Usage::StorageWriteCompute),
+        ]
+    }
+
+    fn record(&self, rec: &mut Recorder, sampler: &&Sampler) {
+        let p = &self.tsm.pipeline.mip;
+        let (af, ap) = self.tsm.atlas.as_ref().expect("hierarchy");
+        rec.bind_pipeline(p);
+        rec.push_descriptors(p, &[Descriptor::Sampled(&self.tsm.flux, sampler), Descriptor::Sampled(&self.tsm.position, sampler), Descriptor::StorageImage(af), Descriptor::StorageImage(ap)]);
+        let push: [i32; 2] = [self.level as i32, self.tsm.size as i32];
+        rec.push_constants(p, bytemuck::bytes_of(&push));
+        let s = self.tsm.size >> self.level;
+        rec.dispatch(s.div_ceil(8), s.div_ceil(8), 1);
     }
 }
