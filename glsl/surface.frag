@@ -32,6 +32,7 @@ layout(set = 0, binding = 7) uniform sampler2D tsm_flux0[MAX_LIGHTS];
 layout(set = 0, binding = 8) uniform sampler2D tsm_pos0[MAX_LIGHTS];
 layout(set = 0, binding = 9) uniform sampler2D tsm_flux_atlas[MAX_LIGHTS];
 layout(set = 0, binding = 10) uniform sampler2D tsm_pos_atlas[MAX_LIGHTS];
+layout(set = 0, binding = 11) uniform sampler2D tsm_normal_gather[MAX_LIGHTS];
 #include "tsm_atlas.glsl"
 #endif
 
@@ -109,11 +110,12 @@ vec3 gathered_exitance(vec3 world) {
 // the light whose translucent shadow map gives the smallest thickness d (mm) at this point,
 // returns sum_i t_i exp(-d^2 / 2 v_i) blur_i(uv_back), each level faded out where the back
 // point lies within its own blur's reach in UV space (local scattering covers it there).
-// The thickness is filtered over 5x5 TSM texels of this object, so map texels and
+// The thickness is filtered over 5x5 taps two TSM texels apart on this object, so map texels and
 // depth quantisation do not show.
 vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_texel) {
     float best_d = 1e30;
     vec2 best_uv = vec2(0.0);
+    float best_graze = 0.0;
     int count = int(frame.camera_position.w);
     for (int i = 0; i < count; i++) {
         if (frame.lights[i].shadow_params.w < 0.5) {
@@ -125,25 +127,43 @@ vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_t
         }
         ivec2 size = textureSize(tsm_position[i], 0);
         ivec2 c = ivec2(uv_l * vec2(size));
+        float centre_dist = texelFetch(tsm_position[i], clamp(c, ivec2(0), size - 1), 0).w;
+        vec2 centre_uv = texelFetch(tsm_uv_object[i], clamp(c, ivec2(0), size - 1), 0).xy;
         float sum = 0.0;
         float wsum = 0.0;
         vec3 nb = vec3(0.0);
+        // The back UV is averaged only over taps near the centre tap's UV: averaging across a
+        // UV seam or a pole would land in an unrelated part of the atlas.
         vec2 uvb = vec2(0.0);
+        float uvb_w = 0.0;
+        bool centre_ok = false;
         for (int y = -2; y <= 2; y++) {
             for (int x = -2; x <= 2; x++) {
-                ivec2 q = clamp(c + ivec2(x, y), ivec2(0), size - 1);
+                ivec2 q = clamp(c + 2 * ivec2(x, y), ivec2(0), size - 1);
                 vec4 uo = texelFetch(tsm_uv_object[i], q, 0);
                 if (uo.w < 0.5 || uint(uo.z + 0.5) != pc.extra.y) {
                     continue;
                 }
+                float dq = texelFetch(tsm_position[i], q, 0).w;
+                // Taps across a depth discontinuity (another part of the object, seen past the
+                // silhouette) would mix unrelated thicknesses.
+                if (abs(dq - centre_dist) > 2.0) {
+                    continue;
+                }
+                centre_ok = centre_ok || (x == 0 && y == 0);
                 float w = exp(-0.5 * float(x * x + y * y));
-                sum += w * texelFetch(tsm_position[i], q, 0).w;
+                sum += w * dq;
                 nb += w * texelFetch(tsm_normal[i], q, 0).xyz;
-                uvb += w * uo.xy;
+                if (length(uo.xy - centre_uv) < 0.01) {
+                    uvb += w * uo.xy;
+                    uvb_w += w;
+                }
                 wsum += w;
             }
         }
-        if (wsum < 1e-3) {
+        // The centre tap must be this object too: at the object's silhouette seen from the
+        // light, the back point is not reliable.
+        if (wsum < 1e-3 || !centre_ok || uvb_w <= 0.0) {
             continue;
         }
         float m = light_distance(i, world) - sum / wsum;
@@ -157,9 +177,13 @@ vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_t
         // Thickness across the part: along the light ray, projected onto the back normal where
         // the front and back faces are opposite.
         float d = m * mix(1.0, abs(dot(nb, l)), clamp(-dot(n_front, nb), 0.0, 1.0));
-        if (d < best_d) {
+        // Where the light grazes the back surface, the TSM's depth and UV change fast from
+        // texel to texel: fade the term out there instead of showing the texels.
+        float graze = smoothstep(0.05, 0.3, abs(dot(nb, l))) * smoothstep(0.2, 0.6, m);
+        if (d < best_d && graze > 0.0) {
             best_d = d;
-            best_uv = uvb / wsum;
+            best_uv = uvb / uvb_w;
+            best_graze = graze;
         }
     }
     vec3 result = vec3(0.0);
@@ -167,6 +191,9 @@ vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_t
         return result;
     }
     float uv_mm = length((best_uv - t_front) * tsd.params.z) * mm_per_texel;
+    // The weights are fitted from tsd.params.w up (thinner, the slab model is not valid): do not
+    // extrapolate below it.
+    best_d = max(best_d, tsd.params.w);
     int k = int(tsd.params.x);
     for (int i = 0; i < k; i++) {
         float v = tsd.weights[i].a;
@@ -174,7 +201,7 @@ vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_t
         float fade = smoothstep(sigma, 3.0 * sigma, uv_mm);
         result += tsd.transmit[i].rgb * exp(-best_d * best_d / (2.0 * v)) * texture(levels[i], best_uv).rgb * fade;
     }
-    return result;
+    return result * best_graze;
 }
 #endif
 

@@ -26,5 +26,5 @@ void main() {
     out_normal = transpose(inverse(mat3(pc.model))) * in_normal;
     out_uv = in_uv;
     out_tangent = vec4(mat3(pc.model) * in_tangent.xyz, in_tangent.w);
-    gl_Position = frame.lights[pc.extra.x].shadow_matrix * world;
+    gl_Position = frame.lights[pc.extra.x].tsm_matrix * world;
 }

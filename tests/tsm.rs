@@ -170,3 +170,35 @@ fn standalone_tsm_gives_the_profile_across_the_thickness() {
     eprintln!("{report}");
     assert!(along.len() >= 15 && bad == 0, "stand-alone TSM off:\n{report}");
 }
+
+/// The stand-alone TSM on a uniformly lit plane conserves energy: the radiance is E sum(w) / pi
+/// (2%: the gather reaches about 4 top-level texels, where the widest Gaussian's tail is cut).
+#[test]
+fn standalone_tsm_conserves_energy_on_a_lit_plane() {
+    let p = marble();
+    let mut m = Material::new("marble", p.sigma_a, p.sigma_s_prime);
+    m.eta = 1.0;
+    m.sog = Some(sog::fit_cached("better-dipole", 6, &p, &sog::cache_dir()).unwrap());
+    let plane = Shape::Plane { size_x: 120.0, size_z: 120.0, u_scale: 1.0, v_scale: 1.0, segments: 1 };
+    let mut camera = Camera::new(Vec3::new(0.0, 200.0, 0.0), Vec3::ZERO, 12.0);
+    camera.up = -Vec3::Z;
+    let scene = Scene {
+        name: "plane".into(),
+        source: None,
+        camera,
+        width: 64,
+        height: 64,
+        materials: vec![m.clone()],
+        objects: vec![object("plane", plane, Mat4::IDENTITY, 0)],
+        lights: vec![Light { kind: LightKind::Directional { direction: -Vec3::Y }, color: Vec3::ONE, intensity: E, shadow_map_size: 1024, cast_shadows: true }],
+    };
+    let mut o = RenderOptions::for_scene(&scene);
+    o.technique = Technique::Tsm;
+    o.ambient = Vec3::ZERO;
+    let img = common::render_validated(&scene, o);
+    let total: Vec3 = m.sog.unwrap().iter().map(|g| g.weight).sum();
+    let i = ((32 * 64 + 32) * 4) as usize;
+    let got = Vec3::new(img.hdr_rgba32f[i], img.hdr_rgba32f[i + 1], img.hdr_rgba32f[i + 2]) * std::f32::consts::PI / E;
+    let rel = ((got - total) / total).abs().max_element();
+    assert!(rel < 0.02, "albedo {got:?}, expected {total:?} ({rel:.4})");
+}

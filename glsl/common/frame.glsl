@@ -12,7 +12,9 @@ struct Light {
     vec4 position_type;       // xyz: position (mm, point/spot); w: LIGHT_* type
     vec4 direction_cos_outer; // xyz: direction the light travels; w: cos(outer cone)
     vec4 radiance_cos_inner;  // rgb: colour * intensity; w: cos(inner cone)
-    mat4 shadow_matrix;       // world -> light clip space
+    mat4 shadow_matrix;       // world -> light clip space (shadow map: the whole scene)
+    mat4 tsm_matrix;          // world -> light clip space of the translucent shadow map (fitted
+                              // to the subsurface objects only, for finer texels)
     vec4 shadow_params;       // x: 1 if the light has a shadow map; y: 1/shadow map size; z: depth bias
 };
 

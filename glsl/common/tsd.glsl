@@ -8,7 +8,8 @@
 struct TsdParams {
     vec4 weights[MAX_GAUSSIANS];   // rgb: weight of Gaussian i (level i); a: variance (mm^2)
     vec4 transmit[MAX_GAUSSIANS];  // rgb: translucency weight t_i for exp(-d^2 / 2 v_i)
-    vec4 params;                   // x: level count; y: pre-scatter albedo mix; z: map size
+    vec4 params;                   // x: level count; y: pre-scatter albedo mix; z: map size;
+                                   // w: thinnest thickness (mm) the transmit weights were fitted for
 };
 
 #endif

@@ -14,7 +14,7 @@ float light_distance(int i, vec3 p) {
 
 // Light-clip projection of p into light i's maps: xy in [0, 1] (inside when true).
 bool tsm_project(int i, vec3 p, out vec2 uv) {
-    vec4 c = frame.lights[i].shadow_matrix * vec4(p, 1.0);
+    vec4 c = frame.lights[i].tsm_matrix * vec4(p, 1.0);
     vec3 ndc = c.xyz / c.w;
     uv = ndc.xy * 0.5 + 0.5;
     return all(greaterThanEqual(uv, vec2(0.0))) && all(lessThanEqual(uv, vec2(1.0))) && ndc.z >= 0.0 && ndc.z <= 1.0;

@@ -15,6 +15,11 @@ use super::material::Material;
 use super::slab;
 use super::sog::nnls_normal;
 
+/// Gaussians narrower than this (variance, mm^2; sigma 0.5 mm) get no translucency weight:
+/// light through a part thicker than a mean free path has spread wider than they are, and near
+/// the light-facing side local scattering already covers them.
+pub const MIN_VARIANCE: f32 = 0.25;
+
 /// Thickness range (mm) over which the weights are fitted, and the number of samples.
 pub const FIT_RANGE_MM: (f32, f32) = (0.5, 10.0);
 const SAMPLES: usize = 48;
@@ -33,11 +38,13 @@ pub fn min_valid_thickness(m: &Material) -> f32 {
 }
 
 /// Non-negative weights t_i (per channel) such that `sum_i t_i exp(-d^2 / (2 v_i))` fits
-/// `target(m, d)` in relative error over the valid thickness range. `scale` multiplies the target
+/// `target(m, d)` in relative error over the valid thickness range, using only the Gaussians
+/// with variance >= MIN_VARIANCE (the others get 0). `scale` multiplies the target
 /// (1 for physical Gaussian sets whose weights are R_d; 1 / R_d for normalized sets whose colour
 /// comes from the albedo).
 pub fn fit_weights(m: &Material, variances: &[f32], scale: Vec3) -> Vec<Vec3> {
     let k = variances.len();
+    let used: Vec<bool> = variances.iter().map(|v| *v >= MIN_VARIANCE).collect();
     let (d0, d1) = (min_valid_thickness(m), FIT_RANGE_MM.1);
     let ds: Vec<f32> = (0..SAMPLES).map(|j| d0 + (d1 - d0) * j as f32 / (SAMPLES - 1) as f32).collect();
     let targets: Vec<Vec3> = ds.iter().map(|d| target(m, *d) * scale).collect();
@@ -50,12 +57,17 @@ pub fn fit_weights(m: &Material, variances: &[f32], scale: Vec3) -> Vec<Vec3> {
             if t <= 1e-6 {
                 continue;
             }
-            let e: Vec<f64> = variances.iter().map(|v| (-(d * d) as f64 / (2.0 * *v as f64)).exp()).collect();
+            let e: Vec<f64> = variances.iter().zip(&used).map(|(v, u)| if *u { (-(d * d) as f64 / (2.0 * *v as f64)).exp() } else { 0.0 }).collect();
             for i in 0..k {
                 f[i] += e[i] / t;
                 for l in 0..k {
                     h[i * k + l] += e[i] * e[l] / (t * t);
                 }
+            }
+        }
+        for i in 0..k {
+            if !used[i] {
+                h[i * k + i] = 1.0; // keeps the system regular; f_i = 0 gives w_i = 0
             }
         }
         let w = nnls_normal(&h, &f, k);

@@ -48,6 +48,8 @@ pub struct GpuScene {
     pub material_sampler: Sampler,
     /// World-space bounding sphere of all objects (centre, radius) in mm.
     pub bounds: (Vec3, f32),
+    /// World-space bounding box (min, max) of each draw.
+    pub draw_bounds: Vec<(Vec3, Vec3)>,
 }
 
 fn vertices_of(mesh: &Mesh) -> Vec<Vertex> {
@@ -113,6 +115,7 @@ impl GpuScene {
         let mut mesh_index: HashMap<*const Mesh, usize> = HashMap::new();
         let mut meshes = Vec::new();
         let mut draws = Vec::new();
+        let mut draw_bounds = Vec::new();
         let mut lo = Vec3::splat(f32::INFINITY);
         let mut hi = Vec3::splat(f32::NEG_INFINITY);
         for obj in &scene.objects {
@@ -128,11 +131,15 @@ impl GpuScene {
                     meshes.len() - 1
                 }
             };
+            let (mut olo, mut ohi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
             for p in &obj.mesh.positions {
                 let w = obj.transform.transform_point3(Vec3::from(*p));
-                lo = lo.min(w);
-                hi = hi.max(w);
+                olo = olo.min(w);
+                ohi = ohi.max(w);
             }
+            lo = lo.min(olo);
+            hi = hi.max(ohi);
+            draw_bounds.push((olo, ohi));
             draws.push(Draw { mesh: mi, material: obj.material, model: obj.transform });
         }
         let bounds = if lo.x.is_finite() { ((lo + hi) * 0.5, ((hi - lo) * 0.5).length().max(1e-3)) } else { (Vec3::ZERO, 1.0) };
@@ -144,7 +151,24 @@ impl GpuScene {
         let white = upload_rgba8(ctx, &mut frame, 1, 1, false, &[255, 255, 255, 255], "default.white")?;
         let flat_normal = upload_rgba8(ctx, &mut frame, 1, 1, false, &[128, 128, 255, 255], "default.flat_normal")?;
         let material_sampler = Sampler::new(ctx, SamplerKind::LinearRepeat, "material.sampler")?;
-        Ok(GpuScene { meshes, materials, draws, defaults: DefaultTextures { white, flat_normal }, material_sampler, bounds })
+        Ok(GpuScene { meshes, materials, draws, defaults: DefaultTextures { white, flat_normal }, material_sampler, bounds, draw_bounds })
+    }
+}
+
+impl GpuScene {
+    /// World-space bounding sphere (centre, radius) of some draws.
+    pub fn bounds_of(&self, draws: &[usize]) -> (Vec3, f32) {
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for &d in draws {
+            let (a, b) = self.draw_bounds[d];
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+        if lo.x.is_finite() {
+            ((lo + hi) * 0.5, ((hi - lo) * 0.5).length().max(1e-3))
+        } else {
+            self.bounds
+        }
     }
 }
 

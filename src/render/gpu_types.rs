@@ -16,6 +16,8 @@ pub struct GpuLight {
     pub direction_cos_outer: [f32; 4],
     pub radiance_cos_inner: [f32; 4],
     pub shadow_matrix: [[f32; 4]; 4],
+    /// The translucent shadow map's matrix (fitted to the subsurface objects).
+    pub tsm_matrix: [[f32; 4]; 4],
     pub shadow_params: [f32; 4],
 }
 
@@ -51,7 +53,8 @@ pub struct TsdUniforms {
     pub weights: [[f32; 4]; MAX_GAUSSIANS],
     /// Translucency weights t_i (rgb) for exp(-d^2 / 2 v_i), see profiles::translucency.
     pub transmit: [[f32; 4]; MAX_GAUSSIANS],
-    /// x: level count; y: pre-scatter albedo mix; z: map resolution (texels).
+    /// x: level count; y: pre-scatter albedo mix; z: map resolution (texels); w: thinnest
+    /// thickness (mm) the translucency weights were fitted for.
     pub params: [f32; 4],
 }
 
@@ -81,9 +84,9 @@ mod tests {
 
     #[test]
     fn std140_sizes_match_glsl() {
-        // GLSL std140: Light = 3 vec4 + mat4 + vec4 = 128 bytes; FrameUniforms = 64 + 16 + 16 + 4*128.
-        assert_eq!(std::mem::size_of::<GpuLight>(), 128);
-        assert_eq!(std::mem::size_of::<FrameUniforms>(), 96 + MAX_LIGHTS * 128);
+        // GLSL std140: Light = 3 vec4 + 2 mat4 + vec4 = 192 bytes; FrameUniforms = 64 + 16 + 16 + 4*192.
+        assert_eq!(std::mem::size_of::<GpuLight>(), 192);
+        assert_eq!(std::mem::size_of::<FrameUniforms>(), 96 + MAX_LIGHTS * 192);
         assert_eq!(std::mem::size_of::<SurfacePush>(), 128);
         assert!(std::mem::size_of::<SurfacePush>() <= 128, "push constants must fit the guaranteed 128 bytes");
         assert_eq!(std::mem::size_of::<Vertex>(), 48);

@@ -66,6 +66,7 @@ pub fn gpu_lights(lights: &[Light], centre: Vec3, radius: f32) -> Vec<(GpuLight,
                 direction_cos_outer: [dir.x, dir.y, dir.z, cos_outer],
                 radiance_cos_inner: [radiance.x, radiance.y, radiance.z, cos_inner],
                 shadow_matrix: m.unwrap_or(Mat4::IDENTITY).to_cols_array_2d(),
+                tsm_matrix: Mat4::IDENTITY.to_cols_array_2d(),
                 // Depth bias in light NDC units; the raster pass adds slope-scaled bias too.
                 shadow_params: [if m.is_some() { 1.0 } else { 0.0 }, 1.0 / size, 0.0015, 0.0],
             };

@@ -208,16 +208,22 @@ impl Renderer {
         let mut tsm_passes = Vec::new();
         if technique.uses_tsm() && !sss_draws.is_empty() {
             let tsm_pipeline = Arc::new(TsmPipeline::new(ctx)?);
-            for (i, (l, (_, m))) in scene.lights.iter().zip(&lights).enumerate() {
+            // The TSM only holds the subsurface objects: fit its frustum to them.
+            let (c, r) = gpu_scene.bounds_of(&sss_draws);
+            for (i, l) in scene.lights.iter().enumerate().take(MAX_LIGHTS) {
                 if let LightKind::Point { .. } = l.kind {
                     return Err(VkError::Other(format!(
                         "light #{} is a point light: translucent shadow maps support directional and spot lights only; use a spot light, or --technique tsd",
                         i + 1
                     )));
                 }
-                let Some(m) = m else { continue };
+                if !l.cast_shadows {
+                    continue;
+                }
+                let Some(m) = lights::shadow_matrix(l, c, r) else { continue };
+                frame_data.lights[i].tsm_matrix = m.to_cols_array_2d();
                 let hierarchy = technique == Technique::Tsm;
-                tsm_passes.push(TsmPass::new(ctx, &tsm_pipeline, i, l.shadow_map_size.min(2048), *m, sss_draws.clone(), hierarchy)?);
+                tsm_passes.push(TsmPass::new(ctx, &tsm_pipeline, i, l.shadow_map_size.min(2048), m, sss_draws.clone(), hierarchy)?);
                 frame_data.lights[i].shadow_params[3] = 1.0;
             }
         }

@@ -46,8 +46,14 @@ pub(super) fn build() -> Scene {
             cast_shadows: true,
         },
         Light {
-            // Behind and to the right: rim light and light shining through the sphere's edge.
-            kind: LightKind::Point { position: Vec3::new(90.0, 70.0, -130.0) },
+            // Behind and to the right: rim light and light shining through the sphere's edge
+            // (a spot, so translucent shadow maps can use it).
+            kind: LightKind::Spot {
+                position: Vec3::new(90.0, 70.0, -130.0),
+                direction: (Vec3::new(-22.0, 30.0, 0.0) - Vec3::new(90.0, 70.0, -130.0)).normalize(),
+                inner_cone_deg: 25.0,
+                outer_cone_deg: 35.0,
+            },
             color: Vec3::new(0.8, 0.9, 1.0),
             // About 0.8 irradiance at the sphere (d ~ 170 mm): I = E d^2.
             intensity: 0.8 * 170.0 * 170.0,

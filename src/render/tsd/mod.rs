@@ -258,7 +258,10 @@ impl Subsurface {
             u.weights[i] = [x.weight.x, x.weight.y, x.weight.z, x.variance];
             u.transmit[i] = [transmit[i].x, transmit[i].y, transmit[i].z, 0.0];
         }
-        u.params = [g.len() as f32, settings_mix, res as f32, 0.0];
+        let d_min = crate::profiles::Material::new(material.sigma_a, material.sigma_s_prime, material.eta)
+            .map(|m| crate::profiles::translucency::min_valid_thickness(&m))
+            .unwrap_or(0.0);
+        u.params = [g.len() as f32, settings_mix, res as f32, d_min];
         let uniforms = Buffer::with_data(ctx, bytemuck::bytes_of(&u), raw::BufferUsageFlags::UNIFORM_BUFFER, &format!("tsd[{n}].uniforms"))?;
         Ok(Subsurface { object: object_index, gaussians: g, albedo_factor, mix, map_resolution: res, uniforms })
     }
