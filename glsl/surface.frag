@@ -50,11 +50,17 @@ layout(set = 0, binding = 12) uniform sampler2D tsm_normal[MAX_LIGHTS];
 #ifdef TSM_GATHER
 // Sum of Gaussians R(r) for a source spread over `area` mm^2: each Gaussian widened by the
 // variance of a square of that area (area / 12 per axis), so sparse samples keep their energy.
-vec3 profile(float r2, float area) {
+// On the finest level, Gaussians narrower than a texel are widened to one texel (variance =
+// area): point samples a texel apart cannot resolve them, and their sum would depend on where
+// the point falls between texels (moire rings); the energy is unchanged.
+vec3 profile(float r2, float area, bool finest) {
     vec3 sum = vec3(0.0);
     int k = int(tsd.params.x);
     for (int i = 0; i < k; i++) {
         float v = tsd.weights[i].a + area / 12.0;
+        if (finest) {
+            v = max(v, area);
+        }
         sum += tsd.weights[i].rgb * exp(-r2 / (2.0 * v)) / (2.0 * PI * v);
     }
     return sum;
@@ -96,7 +102,7 @@ vec3 gathered_exitance(vec3 world) {
                         continue;
                     }
                     vec3 d = (l == 0 ? texelFetch(tsm_pos0[li], q, 0).xyz : texelFetch(tsm_pos_atlas[li], o + q, 0).xyz) - world;
-                    m += f.rgb * profile(dot(d, d), f.a);
+                    m += f.rgb * profile(dot(d, d), f.a, l == 0);
                 }
             }
         }
@@ -179,7 +185,10 @@ vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_t
         float d = m * mix(1.0, abs(dot(nb, l)), clamp(-dot(n_front, nb), 0.0, 1.0));
         // Where the light grazes the back surface, the TSM's depth and UV change fast from
         // texel to texel: fade the term out there instead of showing the texels.
-        float graze = smoothstep(0.05, 0.3, abs(dot(nb, l))) * smoothstep(0.2, 0.6, m);
+        // Only where the front faces away from this light: a lit point's light is local
+        // scattering (already in the blurred levels), and near the terminator m is noise.
+        float away = clamp(-4.0 * dot(n_front, l), 0.0, 1.0);
+        float graze = smoothstep(0.05, 0.3, abs(dot(nb, l))) * smoothstep(0.2, 0.6, m) * away;
         if (d < best_d && graze > 0.0) {
             best_d = d;
             best_uv = uvb / uvb_w;
