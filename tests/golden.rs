@@ -85,6 +85,38 @@ fn bunny_tsd() {
     check_golden("bunny-tsd", &img, TSD);
 }
 
+fn small_technique(scene: &Scene, technique: Technique) -> RenderOptions {
+    let mut o = small_tsd(scene);
+    o.technique = technique;
+    o.tsd.tsm_resolution = Some(1024);
+    o
+}
+
+/// Translucent shadow maps on the back-lit test views (1024^2 TSMs): the ear glows red, and
+/// light comes through the bust's ear. Same tolerance reasoning as BASELINE.
+const TSM: Tolerance = BASELINE;
+
+#[test]
+fn skin_backlit_tsd_tsm() {
+    let scene = asset_scene("scenes/skin-backlit.toml");
+    let img = render_validated(&scene, small_technique(&scene, Technique::TsdTsm));
+    check_golden("skin-backlit-tsd-tsm", &img, TSM);
+}
+
+#[test]
+fn marble_backlit_tsd_tsm() {
+    let scene = asset_scene("scenes/marble-backlit.toml");
+    let img = render_validated(&scene, small_technique(&scene, Technique::TsdTsm));
+    check_golden("marble-backlit-tsd-tsm", &img, TSM);
+}
+
+#[test]
+fn skin_backlit_tsm() {
+    let scene = asset_scene("scenes/skin-backlit.toml");
+    let img = render_validated(&scene, small_technique(&scene, Technique::Tsm));
+    check_golden("skin-backlit-tsm", &img, TSM);
+}
+
 /// The comparator must catch a deliberate change: paint a square into the committed golden and
 /// check that the comparison fails and writes the diff image.
 #[test]

@@ -223,7 +223,8 @@ impl Renderer {
                 let Some(m) = lights::shadow_matrix(l, c, r) else { continue };
                 frame_data.lights[i].tsm_matrix = m.to_cols_array_2d();
                 let hierarchy = technique == Technique::Tsm;
-                tsm_passes.push(TsmPass::new(ctx, &tsm_pipeline, i, l.shadow_map_size.min(2048), m, sss_draws.clone(), hierarchy)?);
+                let size = options.tsd.tsm_resolution.unwrap_or(l.shadow_map_size.min(2048));
+                tsm_passes.push(TsmPass::new(ctx, &tsm_pipeline, i, size, m, sss_draws.clone(), hierarchy)?);
                 frame_data.lights[i].shadow_params[3] = 1.0;
             }
         }

@@ -38,11 +38,14 @@ pub struct TsdSettings {
     pub albedo_mix: f32,
     /// Also time a plain copy of one map per object (`tsd.copy[o]`), the bandwidth reference.
     pub reference_copy: bool,
+    /// Overrides the translucent shadow maps' size (default: the light's shadow-map size, at
+    /// most 2048).
+    pub tsm_resolution: Option<u32>,
 }
 
 impl Default for TsdSettings {
     fn default() -> Self {
-        TsdSettings { map_resolution: None, stretch_correction: true, albedo_mix: 0.5, reference_copy: false }
+        TsdSettings { map_resolution: None, stretch_correction: true, albedo_mix: 0.5, reference_copy: false, tsm_resolution: None }
     }
 }
 
