@@ -132,3 +132,27 @@ fn missing_scene_is_a_clear_error() {
     let o = lucent(&["bench", "does/not/exist.toml", "--frames", "1"]);
     assert_one_error_line(&o, "does/not/exist.toml");
 }
+
+/// `--serialize` times each pass alone on the host: every compute pass then takes real time
+/// (on lavapipe the GPU timestamps of compute dispatches read near zero), and the passes cover
+/// most of the wall-clock frame.
+#[test]
+fn serialized_timing_covers_compute_passes() {
+    let json = out_dir().join("bench-serialized.json");
+    let _ = std::fs::remove_file(&json);
+    let o = lucent(&[
+        "bench", "--width", "64", "--height", "48", "--map-resolution", "128", "--warmup", "1", "--frames", "2",
+        "--technique", "tsd", "--serialize", "--json", json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["timing"], "host-serialized");
+    let run = &v["runs"][0];
+    for p in run["passes"].as_array().unwrap() {
+        let name = p["name"].as_str().unwrap();
+        if name.starts_with("tsd.blur") || name.starts_with("tsd.copy") {
+            assert!(p["min_ms"].as_f64().unwrap() > 0.05, "{name} took no time: {p}");
+        }
+    }
+    assert!(f(run, "gpu_coverage_of_wall") > 0.5, "serialized passes should cover the frame: {run}");
+}

@@ -47,6 +47,10 @@ pub struct BenchArgs {
     /// Asset directory for `@assets/` paths (default: $LUCENT_ASSETS, else ./assets).
     #[arg(long, value_name = "DIR")]
     pub assets: Option<PathBuf>,
+    /// Submit and wait around every pass and time it on the host (wall clock) instead of with
+    /// GPU timestamps. Use on lavapipe, whose timestamps miss compute dispatches.
+    #[arg(long)]
+    pub serialize: bool,
     #[command(flatten)]
     pub device: DeviceArgs,
 }
@@ -130,6 +134,9 @@ pub struct TechniqueRun {
 
 #[derive(Serialize, Debug)]
 pub struct BenchReport {
+    /// "gpu-timestamps", or "host-serialized" (--serialize: each pass submitted and waited for
+    /// alone, timed by the host's wall clock).
+    pub timing: String,
     pub lucent_version: String,
     pub device: String,
     pub scene: String,
@@ -224,7 +231,8 @@ pub fn format_table(r: &BenchReport, scene: &Scene) -> String {
     let maps = r.map_resolution.map(|m| format!("{m}² TSD maps")).unwrap_or_else(|| "scene's TSD map sizes".into());
     let _ = writeln!(s, "device: {}", r.device);
     let _ = writeln!(s, "scene: {}, {} objects, {} lights, {}x{}, {maps}", r.scene, scene.objects.len(), scene.lights.len(), r.width, r.height);
-    let _ = writeln!(s, "{} warm-up + {} timed frames per technique; GPU timestamps, ms", r.warmup, r.frames);
+    let how = if r.timing == "host-serialized" { "each pass submitted alone, host wall clock" } else { "GPU timestamps" };
+    let _ = writeln!(s, "{} warm-up + {} timed frames per technique; {how}, ms", r.warmup, r.frames);
     let row = |s: &mut String, label: &str, st: &Stats| {
         let _ = writeln!(s, "  {label:<34} {:>9.3} {:>9.3} {:>9.3}", st.median_ms, st.min_ms, st.max_ms);
     };
@@ -242,9 +250,9 @@ pub fn format_table(r: &BenchReport, scene: &Scene) -> String {
                 }
             }
         }
-        row(&mut s, "frame total (GPU, sum of passes)", &run.frame_gpu);
+        row(&mut s, "frame total (sum of passes)", &run.frame_gpu);
         row(&mut s, "frame wall-clock (host)", &run.frame_wall);
-        if run.gpu_coverage_of_wall < LOW_COVERAGE {
+        if run.gpu_coverage_of_wall < LOW_COVERAGE && r.timing != "host-serialized" {
             let _ = writeln!(
                 s,
                 "  warning: the passes' GPU times sum to only {:.0} % of the wall-clock frame: the timestamps miss\n  \
@@ -260,7 +268,7 @@ pub fn format_table(r: &BenchReport, scene: &Scene) -> String {
             }
             let _ = writeln!(
                 s,
-                "    blur chain total ({} passes)      {:>9.3} ms = {:.1} % of the frame's GPU time",
+                "    blur chain total ({} passes)      {:>9.3} ms = {:.1} % of the frame's pass time",
                 o.blurs.len(),
                 o.chain_total.median_ms,
                 100.0 * o.chain_share_of_frame
@@ -325,6 +333,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         options.technique = t;
         options.tsd.map_resolution = args.map_resolution;
         options.tsd.reference_copy = true;
+        options.serialize_passes = args.serialize;
         (width, height) = (options.width, options.height);
         let mut renderer = Renderer::new(&ctx, &scene, options).with_context(|| format!("cannot set up the renderer for technique {name}"))?;
         for _ in 0..args.warmup {
@@ -346,6 +355,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     bar.finish_and_clear();
 
     let report = BenchReport {
+        timing: if args.serialize { "host-serialized".into() } else { "gpu-timestamps".into() },
         lucent_version: env!("CARGO_PKG_VERSION").into(),
         device: ctx.info.name.clone(),
         scene: args.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| format!("{} (built-in)", scene.name)),

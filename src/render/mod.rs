@@ -70,6 +70,9 @@ pub struct RenderOptions {
     pub ambient: Vec3,
     pub technique: Technique,
     pub tsd: TsdSettings,
+    /// Submit and wait around every pass and report host wall-clock times per pass instead of
+    /// GPU timestamps (benchmarks on lavapipe, whose timestamps miss compute work).
+    pub serialize_passes: bool,
 }
 
 impl RenderOptions {
@@ -81,6 +84,7 @@ impl RenderOptions {
             ambient: Vec3::new(0.02, 0.022, 0.028),
             technique: Technique::Baseline,
             tsd: TsdSettings::default(),
+            serialize_passes: false,
         }
     }
 }
@@ -102,7 +106,8 @@ pub struct RenderedImage {
     pub ldr_rgba8: Vec<u8>,
     /// Linear HDR radiance, RGBA f32.
     pub hdr_rgba32f: Vec<f32>,
-    /// GPU time per pass, ms, in execution order.
+    /// GPU time per pass (timestamps), ms, in execution order; host wall-clock time per pass
+    /// when `RenderOptions::serialize_passes` is set.
     pub timings: Vec<(String, f64)>,
 }
 
@@ -256,6 +261,7 @@ impl Renderer {
             ctx: ctx.clone(),
         };
         r.record_geometry_maps()?;
+        r.frame.serialize_scopes = r.options.serialize_passes;
         Ok(r)
     }
 
@@ -384,7 +390,7 @@ impl Renderer {
         self.update_uniforms()?;
         self.record_frame()?;
         self.frame.submit_and_wait()?;
-        let timings = self.frame.timings()?;
+        let timings = if self.options.serialize_passes { self.frame.host_timings() } else { self.frame.timings()? };
         let (w, h) = (self.options.width, self.options.height);
         let px = (w * h) as usize;
         let ldr_rgba8 = self.targets.ldr_readback.mapped()?[..px * 4].to_vec();

@@ -39,6 +39,10 @@ pub struct Frame {
     scopes: Vec<(String, u32, u32)>,
     used_queries: u32,
     pending: bool,
+    /// Submit and wait around every timed scope, and time each scope on the host (wall clock).
+    /// For devices whose timestamps do not cover all work (lavapipe's compute dispatches).
+    pub serialize_scopes: bool,
+    host_times: Vec<(String, f64)>,
 }
 
 impl Frame {
@@ -88,7 +92,19 @@ impl Frame {
             ctx.set_name(cmd, &format!("{name}.cmd"));
             ctx.set_name(fence, &format!("{name}.fence"));
             ctx.set_name(queries, &format!("{name}.timestamps"));
-            Ok(Frame { ctx: ctx.clone(), pool, cmd, fence, queries, max_queries, scopes: Vec::new(), used_queries: 0, pending: false })
+            Ok(Frame {
+                ctx: ctx.clone(),
+                pool,
+                cmd,
+                fence,
+                queries,
+                max_queries,
+                scopes: Vec::new(),
+                used_queries: 0,
+                pending: false,
+                serialize_scopes: false,
+                host_times: Vec::new(),
+            })
         }
     }
 
@@ -104,8 +120,14 @@ impl Frame {
             d.cmd_reset_query_pool(self.cmd, self.queries, 0, self.max_queries.max(2));
         }
         self.scopes.clear();
+        self.host_times.clear();
         self.used_queries = 0;
-        Ok(Recorder { frame: self, open_scope: None })
+        Ok(Recorder { frame: self, open_scope: None, scope_start: None })
+    }
+
+    /// Host wall-clock time per scope (ms) of the last recording, when `serialize_scopes` is on.
+    pub fn host_timings(&self) -> Vec<(String, f64)> {
+        self.host_times.clone()
     }
 
     /// Submits the recorded commands and waits for them to finish.
@@ -184,6 +206,7 @@ impl Drop for Frame {
 pub struct Recorder<'f> {
     frame: &'f mut Frame,
     open_scope: Option<(String, u32)>,
+    scope_start: Option<std::time::Instant>,
 }
 
 impl Recorder<'_> {
@@ -194,8 +217,29 @@ impl Recorder<'_> {
         self.frame.cmd
     }
 
+    /// Serialised mode: submits what was recorded so far, waits for it, and starts a new
+    /// recording in the same command buffer (state such as bound pipelines does not carry over;
+    /// every pass binds its own).
+    fn flush_chunk(&mut self) -> VkResult<()> {
+        // SAFETY: recording state; after the wait the buffer is no longer in use and may be reset.
+        unsafe { self.d().end_command_buffer(self.cmd()) }.check("vkEndCommandBuffer")?;
+        self.frame.submit(&[], &[], &[])?;
+        self.frame.wait()?;
+        unsafe {
+            self.d().reset_command_buffer(self.cmd(), vk::CommandBufferResetFlags::empty()).check("vkResetCommandBuffer")?;
+            self.d()
+                .begin_command_buffer(self.cmd(), &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))
+                .check("vkBeginCommandBuffer")?;
+        }
+        Ok(())
+    }
+
     /// Opens a named, timed scope: a debug label and a timestamp pair.
     pub fn begin_scope(&mut self, name: &str) -> VkResult<()> {
+        if self.frame.serialize_scopes {
+            self.flush_chunk()?;
+            self.scope_start = Some(std::time::Instant::now());
+        }
         if self.open_scope.is_some() {
             return Err(VkError::Other(format!("scope {name:?} opened inside another scope")));
         }
@@ -221,6 +265,10 @@ impl Recorder<'_> {
         unsafe { self.d().cmd_write_timestamp2(self.cmd(), vk::PipelineStageFlags2::BOTTOM_OF_PIPE, self.frame.queries, q + 1) };
         if let Some(du) = &self.frame.ctx.debug_utils_device {
             unsafe { du.cmd_end_debug_utils_label(self.cmd()) };
+        }
+        if let Some(t0) = self.scope_start.take() {
+            self.flush_chunk()?;
+            self.frame.host_times.push((name.clone(), t0.elapsed().as_secs_f64() * 1e3));
         }
         self.frame.scopes.push((name, q, q + 1));
         Ok(())
