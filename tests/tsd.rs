@@ -6,7 +6,7 @@ mod common;
 
 use std::sync::Arc;
 
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Vec3};
 use lucent::profiles::presets::Gaussian;
 use lucent::render::{RenderOptions, RenderedImage, Renderer, Technique, TsdMapKind};
 use lucent::scene::procedural::Shape;
@@ -77,12 +77,8 @@ fn render(scene: &Scene, stretch_correction: bool) -> RenderedImage {
 
 /// The world point on the y = 0 plane seen through pixel (x, y).
 fn pixel_to_plane(cam: &Camera, w: u32, h: u32, x: u32, y: u32) -> Vec3 {
-    let inv = (cam.proj(w as f32 / h as f32) * cam.view()).inverse();
-    let ndc = [(x as f32 + 0.5) / w as f32 * 2.0 - 1.0, (y as f32 + 0.5) / h as f32 * 2.0 - 1.0];
-    let a = inv * Vec4::new(ndc[0], ndc[1], 0.0, 1.0);
-    let b = inv * Vec4::new(ndc[0], ndc[1], 1.0, 1.0);
-    let (a, b) = (a.truncate() / a.w, b.truncate() / b.w);
-    a + (b - a) * (a.y / (a.y - b.y))
+    let (a, dir) = common::pixel_ray(cam, w, h, x, y);
+    a - dir * (a.y / dir.y)
 }
 
 fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {

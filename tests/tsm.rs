@@ -6,7 +6,7 @@ mod common;
 
 use std::sync::Arc;
 
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Vec3};
 use lucent::profiles::{sog, translucency, Material as Phys};
 use lucent::render::{RenderOptions, RenderedImage, Technique};
 use lucent::scene::procedural::Shape;
@@ -67,12 +67,7 @@ fn thickness(x: f32) -> f32 {
 
 /// Where the ray through pixel (px, py) meets the wedge's sloped top face.
 fn top_face_point(cam: &Camera, w: u32, h: u32, px: u32, py: u32) -> Vec3 {
-    let inv = (cam.proj(w as f32 / h as f32) * cam.view()).inverse();
-    let ndc = [(px as f32 + 0.5) / w as f32 * 2.0 - 1.0, (py as f32 + 0.5) / h as f32 * 2.0 - 1.0];
-    let a = inv * Vec4::new(ndc[0], ndc[1], 0.0, 1.0);
-    let b = inv * Vec4::new(ndc[0], ndc[1], 1.0, 1.0);
-    let (a, b) = (a.truncate() / a.w, b.truncate() / b.w);
-    let dir = b - a;
+    let (a, dir) = common::pixel_ray(cam, w, h, px, py);
     // y(s) = thickness(x(s)), linear in s.
     let k = (T1 - T0) / LENGTH;
     let s = (T0 + k * (a.x + LENGTH / 2.0) - a.y) / (dir.y - k * dir.x);

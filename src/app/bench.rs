@@ -372,14 +372,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         println!("wrote {}", path.display());
     }
     drop(ctx);
-    let msgs = log.messages();
-    if !msgs.is_empty() {
-        for m in &msgs {
-            eprintln!("validation: {m}");
-        }
-        bail!("{} validation message(s) of severity warning or error", msgs.len());
-    }
-    Ok(())
+    super::headless::check_validation(&log)
 }
 
 #[cfg(test)]

@@ -57,6 +57,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     drop(ctx);
     println!("wrote {} (scene + device {:.2} s, total {:.2} s)", args.output.display(), t_load.as_secs_f64(), t0.elapsed().as_secs_f64());
+    check_validation(&log)
+}
+
+/// Fails (after printing them) if the validation layer reported warnings or errors. Call it
+/// after the context is dropped, so messages from destruction (and GPU memory leaks) count.
+pub fn check_validation(log: &crate::vk::ValidationLog) -> Result<()> {
     let msgs = log.messages();
     if !msgs.is_empty() {
         for m in &msgs {

@@ -33,6 +33,18 @@ pub fn render_validated(scene: &Scene, options: RenderOptions) -> RenderedImage 
     img
 }
 
+/// The camera ray through the centre of pixel (x, y): a point on the near plane and the
+/// direction to the far plane (not normalized).
+pub fn pixel_ray(cam: &lucent::scene::Camera, w: u32, h: u32, x: u32, y: u32) -> (glam::Vec3, glam::Vec3) {
+    use glam::Vec4;
+    let inv = (cam.proj(w as f32 / h as f32) * cam.view()).inverse();
+    let ndc = [(x as f32 + 0.5) / w as f32 * 2.0 - 1.0, (y as f32 + 0.5) / h as f32 * 2.0 - 1.0];
+    let a = inv * Vec4::new(ndc[0], ndc[1], 0.0, 1.0);
+    let b = inv * Vec4::new(ndc[0], ndc[1], 1.0, 1.0);
+    let (a, b) = (a.truncate() / a.w, b.truncate() / b.w);
+    (a, b - a)
+}
+
 pub fn load_scene(rel: &str) -> Scene {
     Scene::load(&repo().join(rel), &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"))
 }

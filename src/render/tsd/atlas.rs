@@ -71,62 +71,16 @@ pub fn charts_raster(uvs: &[[f32; 2]], indices: &[u32], tri_chart: &[u32], res: 
     covered
 }
 
-/// For each texel, the index (y * res + x) of the nearest covered texel by breadth-first search
-/// over the 8-neighbourhood (covered texels map to themselves). Texels farther than `max_dist`
-/// steps from any chart, or all texels when nothing is covered, map to `u32::MAX`.
-pub fn nearest_covered(covered: &[bool], res: u32, max_dist: u32) -> Vec<u32> {
+/// Breadth-first search over the 8-neighbourhood from `seeds` (distance 0), up to `cap` steps:
+/// returns each texel's step distance (`u32::MAX` where not reached), calling `spread(from, to)`
+/// whenever a texel is reached from a neighbour.
+fn bfs8(res: u32, seeds: impl Iterator<Item = usize>, cap: u32, mut spread: impl FnMut(usize, usize)) -> Vec<u32> {
     let n = res as usize;
-    let mut src = vec![u32::MAX; n * n];
     let mut dist = vec![u32::MAX; n * n];
     let mut queue = VecDeque::new();
-    for (i, c) in covered.iter().enumerate() {
-        if *c {
-            src[i] = i as u32;
-            dist[i] = 0;
-            queue.push_back(i);
-        }
-    }
-    while let Some(i) = queue.pop_front() {
-        let d = dist[i];
-        if d >= max_dist {
-            continue;
-        }
-        let (x, y) = ((i % n) as i64, (i / n) as i64);
-        for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)] {
-            let (nx, ny) = (x + dx, y + dy);
-            if nx < 0 || ny < 0 || nx >= n as i64 || ny >= n as i64 {
-                continue;
-            }
-            let j = ny as usize * n + nx as usize;
-            if dist[j] == u32::MAX {
-                dist[j] = d + 1;
-                src[j] = src[i];
-                queue.push_back(j);
-            }
-        }
-    }
-    src
-}
-
-/// For each texel, the distance in texels (8-neighbour steps, capped at `cap`) to the nearest
-/// texel whose nearest chart differs from its own: how far a blur may reach from here before it
-/// pulls in another chart's (dilated) texels. `nearest` is from [`nearest_covered`] and
-/// `charts` from [`charts_raster`].
-pub fn foreign_chart_distance(nearest: &[u32], charts: &[u32], res: u32, cap: u32) -> Vec<u32> {
-    let n = res as usize;
-    let owner: Vec<u32> = nearest.iter().map(|s| if *s == NONE { NONE } else { charts[*s as usize] }).collect();
-    let mut dist = vec![u32::MAX; n * n];
-    let mut queue = VecDeque::new();
-    for y in 0..n {
-        for x in 0..n {
-            let i = y * n + x;
-            let differs = |j: usize| owner[j] != owner[i];
-            let seed = (x > 0 && differs(i - 1)) || (x + 1 < n && differs(i + 1)) || (y > 0 && differs(i - n)) || (y + 1 < n && differs(i + n));
-            if seed {
-                dist[i] = 0;
-                queue.push_back(i);
-            }
-        }
+    for i in seeds {
+        dist[i] = 0;
+        queue.push_back(i);
     }
     while let Some(i) = queue.pop_front() {
         let d = dist[i];
@@ -142,11 +96,37 @@ pub fn foreign_chart_distance(nearest: &[u32], charts: &[u32], res: u32, cap: u3
             let j = ny as usize * n + nx as usize;
             if dist[j] == u32::MAX {
                 dist[j] = d + 1;
+                spread(i, j);
                 queue.push_back(j);
             }
         }
     }
-    dist.into_iter().map(|d| d.min(cap)).collect()
+    dist
+}
+
+/// For each texel, the index (y * res + x) of the nearest covered texel by breadth-first search
+/// over the 8-neighbourhood (covered texels map to themselves). Texels farther than `max_dist`
+/// steps from any chart, or all texels when nothing is covered, map to `u32::MAX`.
+pub fn nearest_covered(covered: &[bool], res: u32, max_dist: u32) -> Vec<u32> {
+    let mut src: Vec<u32> = covered.iter().enumerate().map(|(i, c)| if *c { i as u32 } else { NONE }).collect();
+    let seeds: Vec<usize> = (0..covered.len()).filter(|i| covered[*i]).collect();
+    bfs8(res, seeds.into_iter(), max_dist, |from, to| src[to] = src[from]);
+    src
+}
+
+/// For each texel, the distance in texels (8-neighbour steps, capped at `cap`) to the nearest
+/// texel whose nearest chart differs from its own: how far a blur may reach from here before it
+/// pulls in another chart's (dilated) texels. `nearest` is from [`nearest_covered`] and
+/// `charts` from [`charts_raster`].
+pub fn foreign_chart_distance(nearest: &[u32], charts: &[u32], res: u32, cap: u32) -> Vec<u32> {
+    let n = res as usize;
+    let owner: Vec<u32> = nearest.iter().map(|s| if *s == NONE { NONE } else { charts[*s as usize] }).collect();
+    let seeds = (0..n * n).filter(|&i| {
+        let (x, y) = (i % n, i / n);
+        let differs = |j: usize| owner[j] != owner[i];
+        (x > 0 && differs(i - 1)) || (x + 1 < n && differs(i + 1)) || (y > 0 && differs(i - n)) || (y + 1 < n && differs(i + n))
+    });
+    bfs8(res, seeds, cap, |_, _| {}).into_iter().map(|d| d.min(cap)).collect()
 }
 
 #[cfg(test)]
