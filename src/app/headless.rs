@@ -55,6 +55,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     for (name, ms) in &img.timings {
         println!("  gpu {name:<16} {ms:9.3} ms");
     }
+    if ctx.info.device_type == crate::vk::raw::PhysicalDeviceType::CPU {
+        println!("  (CPU device: its timestamps miss compute passes; `lucent bench --serialize` times every pass)");
+    }
     drop(ctx);
     println!("wrote {} (scene + device {:.2} s, total {:.2} s)", args.output.display(), t_load.as_secs_f64(), t0.elapsed().as_secs_f64());
     check_validation(&log)
