@@ -129,13 +129,24 @@ pub struct MapIo<'a> {
     pub nearest_sampler: &'a Sampler,
 }
 
-/// `raw` -> dilated map, filling gutters from the nearest chart texel.
-pub struct DilatePass<'p> {
-    pub pipelines: &'p TsdPipelines,
-    pub name: String,
+/// A per-texel pass from one map into another.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapOp {
+    /// Keep covered texels, fill gutter texels from the nearest chart texel (`aux`: the
+    /// nearest-texel map).
+    Dilate,
+    /// A plain copy: the bandwidth reference for the blur passes.
+    Copy,
 }
 
-impl Pass for DilatePass<'_> {
+/// `src` -> `dst` with one `MapOp`.
+pub struct MapPass<'p> {
+    pub pipelines: &'p TsdPipelines,
+    pub name: String,
+    pub op: MapOp,
+}
+
+impl Pass for MapPass<'_> {
     type Io<'a> = MapIo<'a>;
     fn name(&self) -> String {
         self.name.clone()
@@ -144,10 +155,16 @@ impl Pass for DilatePass<'_> {
         vec![Access::read(io.src, Usage::SampledCompute), Access::write(io.dst, Usage::StorageWriteCompute)]
     }
     fn record(&self, rec: &mut Recorder, io: &MapIo) {
-        let p = &self.pipelines.dilate;
-        let nearest = io.aux.expect("dilate needs the nearest-texel map");
+        let src = Descriptor::Sampled(io.src, io.nearest_sampler);
+        let (p, descriptors) = match self.op {
+            MapOp::Dilate => {
+                let nearest = io.aux.expect("dilate needs the nearest-texel map");
+                (&self.pipelines.dilate, vec![src, Descriptor::Sampled(nearest, io.nearest_sampler), Descriptor::StorageImage(io.dst)])
+            }
+            MapOp::Copy => (&self.pipelines.copy, vec![src, Descriptor::StorageImage(io.dst)]),
+        };
         rec.bind_pipeline(p);
-        rec.push_descriptors(p, &[Descriptor::Sampled(io.src, io.nearest_sampler), Descriptor::Sampled(nearest, io.nearest_sampler), Descriptor::StorageImage(io.dst)]);
+        rec.push_descriptors(p, &descriptors);
         dispatch_over(rec, io.dst);
     }
 }
@@ -180,28 +197,6 @@ impl Pass for BlurPass<'_> {
         rec.bind_pipeline(p);
         rec.push_descriptors(p, &[Descriptor::Sampled(io.src, io.sampler), Descriptor::Sampled(stretch, io.sampler), Descriptor::StorageImage(io.dst)]);
         rec.push_constants(p, bytemuck::bytes_of(&self.push));
-        dispatch_over(rec, io.dst);
-    }
-}
-
-/// A plain copy of a map: the bandwidth reference for the blur passes.
-pub struct CopyPass<'p> {
-    pub pipelines: &'p TsdPipelines,
-    pub name: String,
-}
-
-impl Pass for CopyPass<'_> {
-    type Io<'a> = MapIo<'a>;
-    fn name(&self) -> String {
-        self.name.clone()
-    }
-    fn accesses<'a>(&'a self, io: &MapIo<'a>) -> Vec<Access<'a>> {
-        vec![Access::read(io.src, Usage::SampledCompute), Access::write(io.dst, Usage::StorageWriteCompute)]
-    }
-    fn record(&self, rec: &mut Recorder, io: &MapIo) {
-        let p = &self.pipelines.copy;
-        rec.bind_pipeline(p);
-        rec.push_descriptors(p, &[Descriptor::Sampled(io.src, io.nearest_sampler), Descriptor::StorageImage(io.dst)]);
         dispatch_over(rec, io.dst);
     }
 }

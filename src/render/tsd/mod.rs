@@ -18,7 +18,7 @@ use crate::render::gpu_scene::{upload_image, GpuMaterial};
 use crate::render::gpu_types::{BlurPush, SurfacePush, TsdUniforms, MAX_GAUSSIANS};
 use crate::render::graph::PassRunner;
 use crate::render::passes::surface::ShadingInputs;
-use crate::render::passes::tsd::{BlurPass, CopyPass, DilatePass, MapIo, TsdPipelines, UvIo, UvRasterPass};
+use crate::render::passes::tsd::{BlurPass, MapIo, MapOp, MapPass, TsdPipelines, UvIo, UvRasterPass};
 use crate::scene::{Material, Object};
 use crate::vk::{raw, Buffer, Context, Frame, Image, ImageDesc, Recorder, Sampler, Usage, VkError, VkResult};
 
@@ -177,7 +177,7 @@ impl TsdMaps {
         runner.assume(&self.foreign_distance, Usage::SampledAny);
         runner.run(rec, &UvRasterPass { pipelines, object: self.sss.object, irradiance: false }, &UvIo { shading, maps: self })?;
         let io = MapIo { src: &self.raw, dst: &self.stretch_dilated, aux: Some(&self.nearest), sampler: samplers.linear, nearest_sampler: samplers.nearest };
-        runner.run(rec, &DilatePass { pipelines, name: format!("tsd.stretch_dilate[{}]", self.sss.object) }, &io)?;
+        runner.run(rec, &MapPass { pipelines, name: format!("tsd.stretch_dilate[{}]", self.sss.object), op: MapOp::Dilate }, &io)?;
         self.record_chain(runner, rec, pipelines, samplers, "stretch_blur", &self.stretch_dilated, &self.stretch_levels, &|i| {
             if i == 0 {
                 &self.stretch_dilated
@@ -199,10 +199,10 @@ impl TsdMaps {
     ) -> VkResult<()> {
         runner.run(rec, &UvRasterPass { pipelines, object: self.sss.object, irradiance: true }, &UvIo { shading, maps: self })?;
         let io = MapIo { src: &self.raw, dst: &self.dilated, aux: Some(&self.nearest), sampler: samplers.linear, nearest_sampler: samplers.nearest };
-        runner.run(rec, &DilatePass { pipelines, name: format!("tsd.dilate[{}]", self.sss.object) }, &io)?;
+        runner.run(rec, &MapPass { pipelines, name: format!("tsd.dilate[{}]", self.sss.object), op: MapOp::Dilate }, &io)?;
         if reference_copy {
             let io = MapIo { src: &self.dilated, dst: &self.temp, aux: None, sampler: samplers.linear, nearest_sampler: samplers.nearest };
-            runner.run(rec, &CopyPass { pipelines, name: format!("tsd.copy[{}]", self.sss.object) }, &io)?;
+            runner.run(rec, &MapPass { pipelines, name: format!("tsd.copy[{}]", self.sss.object), op: MapOp::Copy }, &io)?;
         }
         self.record_chain(runner, rec, pipelines, samplers, "blur", &self.dilated, &self.levels, &|i| {
             if i == 0 {
