@@ -94,7 +94,10 @@ fn technique_requiring_uvs_rejects_bunny_like_mesh() {
     assert!(scene.objects[0].mesh.uvs.is_none());
     assert!(scene.objects[0].mesh.tangents.is_none());
     let opts = LoadOptions { require_uvs: true, ..Default::default() };
-    let msg = Scene::from_toml_str(text, &path, &opts).unwrap_err().to_string();
+    // A technique that needs UVs only needs them for subsurface materials (with `gaussians`).
+    Scene::from_toml_str(text, &path, &opts).expect("no subsurface material: no UVs needed");
+    let sss = text.replace("preset = \"marble\"", "preset = \"marble\"\n        gaussians = \"skin-deon-2007\"");
+    let msg = Scene::from_toml_str(&sss, &path, &opts).unwrap_err().to_string();
     assert_has(&msg, &["inline.toml", "texture-space diffusion", "tools/unwrap.py"]);
 }
 

@@ -91,8 +91,9 @@ pub const DEFAULT_HEIGHT: u32 = 600;
 pub struct LoadOptions {
     /// Asset directory for `@assets/` paths (`--assets DIR`); `None`: `LUCENT_ASSETS`, else `assets/`.
     pub assets_dir: Option<PathBuf>,
-    /// Set by the technique: every mesh must have UVs (texture-space diffusion).
-    /// Independently, a mesh whose material has a texture always needs UVs.
+    /// Set by the technique: meshes of subsurface materials (those with `gaussians`) must have
+    /// UVs (texture-space diffusion). Independently, a mesh whose material has a texture always
+    /// needs UVs.
     pub require_uvs: bool,
     /// Textures larger than this (either side) are downscaled on load.
     pub max_texture_size: u32,
@@ -503,8 +504,9 @@ impl<'a> Loader<'a> {
             shape,
         };
         if obj.mesh.uvs.is_none() {
-            if self.opts.require_uvs {
-                return Err(missing_uvs(&self.file, &obj, "the rendering technique (texture-space diffusion)"));
+            if self.opts.require_uvs && materials[material].gaussians.is_some() {
+                let why = format!("its subsurface material \"{}\" is rendered with texture-space diffusion", materials[material].name);
+                return Err(missing_uvs(&self.file, &obj, &why));
             }
             if materials[material].has_textures() {
                 return Err(missing_uvs(&self.file, &obj, &format!("its textured material \"{}\"", materials[material].name)));
