@@ -90,3 +90,46 @@ fn default_scene_renders_png_and_exr_with_validation() {
     let max = hdr.pixels().map(|p| p[0]).fold(0.0f32, f32::max);
     assert!(max > 0.2, "EXR looks black: max red {max}");
 }
+
+/// `--mesh` renders one OBJ as a user would first try it: framed, lit, in a preset material.
+#[test]
+fn mesh_renders_with_a_preset_material() {
+    let png = out_dir().join("mesh.png");
+    let _ = std::fs::remove_file(&png);
+    let o = lucent()
+        .args(["render", "--mesh", "tests/fixtures/valid/quad.obj", "--scale", "5", "--material", "skin1", "--width", "96", "--height", "64", "--validation", "-o"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&png).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (96, 64));
+    let lit = img.pixels().filter(|p| p[0] > 60).count();
+    assert!(lit > 96 * 64 / 20, "the quad should fill part of the frame, {lit} lit pixels");
+}
+
+/// A mesh without UVs under texture-space diffusion: one clear error with both ways out.
+#[test]
+fn mesh_without_uvs_under_tsd_names_both_fixes() {
+    let o = lucent().args(["render", "--mesh", "tests/fixtures/broken/no_uvs.obj", "-o", "tests/output/cli/never.png"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("tools/unwrap.py") && stderr.contains("--technique tsm") && !stderr.contains("panicked"), "{stderr}");
+    assert_eq!(stderr.lines().filter(|l| !l.trim().is_empty()).count(), 1, "{stderr}");
+}
+
+/// Bad `--mesh` arguments are one clear error each.
+#[test]
+fn mesh_arguments_are_checked() {
+    for (args, needle) in [
+        (vec!["render", "--mesh", "tests/fixtures/valid/quad.obj", "--scale", "-1"], "--scale"),
+        (vec!["render", "--mesh", "tests/fixtures/valid/quad.obj", "--material", "jade"], "jade"),
+        (vec!["render", "--mesh", "tests/fixtures/broken/nonfinite.obj"], "non-finite"),
+        (vec!["render", "--mesh", "does/not/exist.obj"], "exist.obj"),
+    ] {
+        let o = lucent().args(&args).args(["-o", "tests/output/cli/never.png"]).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(needle) && !stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}

@@ -40,6 +40,18 @@ pub struct DeviceArgs {
 pub struct RenderArgs {
     /// Scene file (TOML, millimetres). Without it, the built-in default scene is rendered.
     pub scene: Option<PathBuf>,
+    /// Render one OBJ file instead of a scene (units taken as mm): the camera frames it, a key
+    /// and a rim light light it, in the `--material` preset.
+    #[arg(long, value_name = "OBJ", conflicts_with = "scene")]
+    pub mesh: Option<PathBuf>,
+    /// Jensen 2001 material for `--mesh` (marble, skin1, skin2, ketchup, apple, potato, cream,
+    /// skimmilk, wholemilk, chicken1), with Gaussians fitted at load time.
+    #[arg(long, value_name = "PRESET", default_value = "marble", requires = "mesh")]
+    pub material: String,
+    /// Millimetres per unit of the `--mesh` file (scattering is physical: a 2-unit bunny is 2 mm
+    /// unless scaled, e.g. --scale 50 for a 100 mm bunny).
+    #[arg(long, value_name = "MM", default_value_t = 1.0, requires = "mesh", allow_negative_numbers = true)]
+    pub scale: f32,
     /// Output PNG (tone-mapped sRGB).
     #[arg(short, long, default_value = "lucent.png")]
     pub output: PathBuf,

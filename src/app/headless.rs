@@ -33,7 +33,10 @@ pub fn render_scene(ctx: &std::sync::Arc<Context>, scene: &Scene, options: Rende
 
 pub fn run(args: &RenderArgs) -> Result<()> {
     let t0 = Instant::now();
-    let scene = load_scene(args.scene.as_deref(), args.assets.as_deref(), args.technique)?;
+    let scene = match &args.mesh {
+        Some(mesh) => crate::scene::quick::mesh_scene(mesh, &args.material, args.scale)?,
+        None => load_scene(args.scene.as_deref(), args.assets.as_deref(), args.technique)?,
+    };
     let mut options = RenderOptions::for_scene(&scene);
     options.width = args.width.unwrap_or(options.width);
     options.height = args.height.unwrap_or(options.height);

@@ -67,6 +67,7 @@ pub mod light;
 pub mod material;
 pub mod mesh;
 pub mod procedural;
+pub mod quick;
 
 pub use camera::Camera;
 pub use error::SceneError;

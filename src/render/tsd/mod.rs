@@ -92,7 +92,9 @@ impl TsdMaps {
     ) -> VkResult<TsdMaps> {
         let n = &object.name;
         let uvs = object.mesh.uvs.as_ref().ok_or_else(|| {
-            VkError::Other(format!("object {n:?} has no UVs; texture-space diffusion needs them (make a UV set with tools/unwrap.py)"))
+            VkError::Other(format!(
+                "object {n:?} has no UVs, which texture-space diffusion needs: make a UV set with `.venv/bin/python tools/unwrap.py IN.obj OUT.obj --scale MM_PER_UNIT`, or use --technique tsm (needs no UVs)"
+            ))
         })?;
         let res = sss.map_resolution;
         use raw::ImageUsageFlags as U;
