@@ -52,6 +52,11 @@ impl PassRunner {
         self.state.clear();
     }
 
+    /// Forgets an image that is about to be destroyed (a new image may reuse its handle).
+    pub fn forget(&mut self, image: &Image) {
+        self.state.remove(&image.handle());
+    }
+
     /// Declares that `image` is already in the layout of `usage` (e.g. uploaded textures).
     pub fn assume(&mut self, image: &Image, usage: Usage) {
         self.state.insert(image.handle(), ImageState { usage, last_write: None, readers: usage.scope().stage });

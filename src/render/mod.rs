@@ -293,7 +293,11 @@ impl Renderer {
             return Err(VkError::Other("cannot render at zero size".into()));
         }
         self.frame.wait()?;
-        self.targets = Targets::new(&self.ctx, width, height)?;
+        let targets = Targets::new(&self.ctx, width, height)?;
+        for old in [&self.targets.hdr, &self.targets.depth, &self.targets.ldr] {
+            self.runner.forget(old);
+        }
+        self.targets = targets;
         self.options.width = width;
         self.options.height = height;
         Ok(())

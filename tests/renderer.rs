@@ -1,0 +1,38 @@
+//! The renderer as a library user drives it: several frames, a resize, bad sizes; validation on.
+
+mod common;
+
+use lucent::render::{RenderOptions, Renderer, Technique};
+use lucent::scene::Scene;
+
+#[test]
+fn renders_again_after_a_resize_and_rejects_zero_size() {
+    let ctx = common::validated_context();
+    let log = ctx.validation_log();
+    {
+        let scene = Scene::default_scene();
+        let mut o = RenderOptions::for_scene(&scene);
+        o.width = 96;
+        o.height = 64;
+        o.technique = Technique::Tsd;
+        o.tsd.map_resolution = Some(128);
+        let mut r = Renderer::new(&ctx, &scene, o).unwrap();
+        let a = r.render().unwrap();
+        let b = r.render().unwrap();
+        assert_eq!(a.ldr_rgba8, b.ldr_rgba8, "the same frame twice must be identical");
+        r.resize(50, 70).unwrap();
+        let c = r.render().unwrap();
+        assert_eq!((c.width, c.height), (50, 70));
+        assert_eq!(c.ldr_rgba8.len(), 50 * 70 * 4);
+        assert!(c.ldr_rgba8.chunks(4).any(|p| p[0] > 80), "resized frame is dark");
+        assert!(r.resize(0, 10).is_err(), "zero size must be an error, not a crash");
+        // Still usable after the refused resize.
+        assert_eq!(r.render().unwrap().width, 50);
+    }
+    let mut o = RenderOptions::for_scene(&Scene::default_scene());
+    o.width = 0;
+    assert!(Renderer::new(&ctx, &Scene::default_scene(), o).is_err());
+    drop(ctx);
+    let msgs = log.messages();
+    assert!(msgs.is_empty(), "{}", msgs.join("\n"));
+}
