@@ -67,6 +67,10 @@ pub struct RenderArgs {
     /// Exposure multiplier applied before tone mapping.
     #[arg(long, default_value_t = 1.0)]
     pub exposure: f32,
+    /// Pre-scatter albedo mix for texture-space diffusion: the irradiance map takes albedo^mix,
+    /// the final pass albedo^(1 - mix) (0: all after scattering, 1: all before).
+    #[arg(long, value_name = "MIX", default_value_t = 0.5)]
+    pub albedo_mix: f32,
     /// Rendering technique.
     #[arg(long, value_enum, default_value_t = Technique::Tsd)]
     pub technique: Technique,

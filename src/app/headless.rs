@@ -42,6 +42,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     options.height = args.height.unwrap_or(options.height);
     options.exposure = args.exposure;
     options.technique = args.technique;
+    if !(0.0..=1.0).contains(&args.albedo_mix) {
+        bail!("--albedo-mix must be between 0 and 1, got {}", args.albedo_mix);
+    }
+    options.tsd.albedo_mix = args.albedo_mix;
     if !(options.exposure.is_finite() && options.exposure > 0.0) {
         bail!("--exposure must be a positive number, got {}", args.exposure);
     }
