@@ -36,3 +36,21 @@ fn renders_again_after_a_resize_and_rejects_zero_size() {
     let msgs = log.messages();
     assert!(msgs.is_empty(), "{}", msgs.join("\n"));
 }
+
+/// Every scene light is used, whatever its intensity: a dark first light must not hide the
+/// second (the shaders loop over the first `light count` slots).
+#[test]
+fn a_dark_first_light_does_not_hide_the_next() {
+    let mut scene = Scene::default_scene();
+    // The key light moves to the second slot; the first is switched off.
+    scene.lights[1] = scene.lights[0].clone();
+    scene.lights[0].intensity = 0.0;
+    let mut o = RenderOptions::for_scene(&scene);
+    o.width = 64;
+    o.height = 48;
+    o.technique = Technique::Baseline;
+    o.ambient = glam::Vec3::ZERO;
+    let img = common::render_validated(&scene, o);
+    let lit = img.hdr_rgba32f.chunks(4).filter(|p| p[0] > 0.05).count();
+    assert!(lit > 64 * 48 / 20, "only the second light shines, and it must: {lit} lit pixels");
+}

@@ -155,6 +155,8 @@ pub struct Renderer {
     nearest_sampler: Sampler,
     scene: GpuScene,
     frame_data: FrameUniforms,
+    /// Lights in the uniform block (the scene's first MAX_LIGHTS).
+    light_count: usize,
     camera: crate::scene::Camera,
     options: RenderOptions,
     ctx: Arc<Context>,
@@ -229,7 +231,7 @@ impl Renderer {
                 frame_data.lights[i].tsm_matrix = m.to_cols_array_2d();
                 let hierarchy = technique == Technique::Tsm;
                 let size = options.tsd.tsm_resolution.unwrap_or(l.shadow_map_size.min(2048));
-                tsm_passes.push(TsmPass::new(ctx, &tsm_pipeline, i, size, m, sss_draws.clone(), hierarchy)?);
+                tsm_passes.push(TsmPass::new(ctx, &tsm_pipeline, i, size, sss_draws.clone(), hierarchy)?);
                 frame_data.lights[i].shadow_params[3] = 1.0;
             }
         }
@@ -256,6 +258,7 @@ impl Renderer {
             nearest_sampler: Sampler::new(ctx, SamplerKind::NearestClamp, "nearest.sampler")?,
             scene: gpu_scene,
             frame_data,
+            light_count: scene.lights.len().min(MAX_LIGHTS),
             camera: scene.camera.clone(),
             options,
             ctx: ctx.clone(),
@@ -308,14 +311,9 @@ impl Renderer {
         let vp = self.camera.proj(aspect) * self.camera.view();
         self.frame_data.view_proj = vp.to_cols_array_2d();
         let c = self.camera.position;
-        let n = self.scene_light_count();
-        self.frame_data.camera_position = [c.x, c.y, c.z, n as f32];
+        self.frame_data.camera_position = [c.x, c.y, c.z, self.light_count as f32];
         let data = self.frame_data;
         self.uniforms.write(0, bytemuck::bytes_of(&data))
-    }
-
-    fn scene_light_count(&self) -> usize {
-        self.frame_data.lights.iter().filter(|l| l.radiance_cos_inner[..3].iter().any(|v| *v != 0.0)).count()
     }
 
     /// Records the frame's passes in order.
@@ -427,11 +425,6 @@ impl Renderer {
     /// The subsurface parameters of draw `object`, whatever the technique.
     fn sss_of(&self, object: usize) -> Option<&Subsurface> {
         self.tsd_maps.iter().map(|m| &m.sss).chain(self.subsurface.iter()).find(|s| s.object == object)
-    }
-
-    /// Number of objects rendered with texture-space diffusion.
-    pub fn tsd_object_count(&self) -> usize {
-        self.tsd_maps.len()
     }
 
     pub fn context(&self) -> &Arc<Context> {
