@@ -16,7 +16,6 @@ pub mod material;
 pub mod mc;
 pub mod models;
 pub mod presets;
-pub mod rd;
 pub mod slab;
 pub mod translucency;
 pub mod sog;

@@ -47,11 +47,6 @@ impl PassRunner {
         Self::default()
     }
 
-    /// Forgets all tracked state (contents are then treated as undefined).
-    pub fn reset(&mut self) {
-        self.state.clear();
-    }
-
     /// Forgets an image that is about to be destroyed (a new image may reuse its handle).
     pub fn forget(&mut self, image: &Image) {
         self.state.remove(&image.handle());

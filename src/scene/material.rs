@@ -8,7 +8,6 @@
 //!   blurred irradiance by it (and by the albedo texture); the no-SSS baseline uses
 //!   [`Material::diffuse_albedo`].
 
-use crate::profiles::rd::total_diffuse_reflectance_jensen;
 use glam::Vec3;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -78,7 +77,8 @@ impl Material {
             }
             GaussianSpec::File(path) => sog::FitFile::load(path).and_then(|f| f.gaussians()).map_err(|e| format!("gaussians file {}: {e:#}", path.display()))?,
             GaussianSpec::Fit { model, count } => {
-                let m = crate::profiles::Material::new(self.sigma_a, self.sigma_s_prime, self.eta).map_err(|e| e.to_string())?;
+                let m = self.physical();
+                m.validate().map_err(|e| e.to_string())?;
                 sog::fit_cached(model, *count as usize, &m, &sog::cache_dir()).map_err(|e| format!("gaussians = {{ fit = {model:?}, count = {count} }}: {e:#}"))?
             }
         };
@@ -128,12 +128,12 @@ impl Material {
     /// Total diffuse reflectance R_d per channel (Jensen 2001 closed form) times `albedo`:
     /// the Lambert colour of the no-SSS baseline.
     pub fn diffuse_albedo(&self) -> Vec3 {
-        let a = self.reduced_albedo();
-        Vec3::new(
-            total_diffuse_reflectance_jensen(a.x, self.eta),
-            total_diffuse_reflectance_jensen(a.y, self.eta),
-            total_diffuse_reflectance_jensen(a.z, self.eta),
-        ) * self.albedo
+        crate::profiles::Model::Dipole.total(&self.physical()) * self.albedo
+    }
+
+    /// The coefficients as the profiles module takes them (validated at scene load).
+    pub fn physical(&self) -> crate::profiles::Material {
+        crate::profiles::Material { sigma_a: self.sigma_a, sigma_s_prime: self.sigma_s_prime, eta: self.eta }
     }
 
     /// Checks the numbers; the error names the field, the index and the fix.

@@ -421,11 +421,6 @@ impl Recorder<'_> {
         unsafe { self.d().cmd_draw_indexed(self.cmd(), index_count, 1, 0, 0, 0) };
     }
 
-    pub fn draw(&mut self, vertex_count: u32) {
-        // SAFETY: a pipeline is bound by the caller.
-        unsafe { self.d().cmd_draw(self.cmd(), vertex_count, 1, 0, 0) };
-    }
-
     pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
         // SAFETY: a compute pipeline is bound by the caller.
         unsafe { self.d().cmd_dispatch(self.cmd(), x, y, z) };

@@ -48,8 +48,10 @@ pub struct DeviceInfo {
 }
 
 pub struct Context {
-    // Field order does not matter for drop: `Drop` destroys everything explicitly.
-    pub(crate) entry: ash::Entry,
+    // `Drop` destroys the Vulkan objects explicitly; `entry` keeps libvulkan loaded until then
+    // and is only held, never read.
+    #[allow(dead_code)]
+    entry: ash::Entry,
     pub(crate) instance: ash::Instance,
     pub(crate) debug_utils_instance: Option<ash::ext::debug_utils::Instance>,
     pub(crate) debug_utils_device: Option<ash::ext::debug_utils::Device>,
@@ -66,7 +68,6 @@ pub struct Context {
     /// Serialises queue submission (`vkQueueSubmit` needs external synchronisation).
     pub(crate) queue_lock: Mutex<()>,
     pub info: DeviceInfo,
-    leaks: Mutex<Vec<String>>,
 }
 
 unsafe extern "system" fn debug_callback(
@@ -240,7 +241,6 @@ impl Context {
             allocator: Mutex::new(Some(allocator)),
             queue_lock: Mutex::new(()),
             info,
-            leaks: Mutex::new(Vec::new()),
         }))
     }
 
@@ -284,8 +284,7 @@ impl Context {
         if !names.is_empty() {
             let line = format!("[LEAK] {} GPU allocation(s) alive at shutdown: {}", names.len(), names.join(", "));
             log::error!("{line}");
-            self.log_box.push(line.clone());
-            self.leaks.lock().unwrap().push(line);
+            self.log_box.push(line);
         }
     }
 }
@@ -305,7 +304,7 @@ impl Drop for Context {
             }
             self.instance.destroy_instance(None);
         }
-        let _ = &self.entry;
+        // `entry` (the loaded libvulkan) and `log_box` are dropped after this, as fields.
     }
 }
 

@@ -26,12 +26,10 @@ pub struct TsdPipelines {
     copy: Pipeline,
 }
 
-fn uv_pipeline(ctx: &Arc<Context>, layout: &Arc<PipelineLayout>, name: &str, vert: &[u8], frag: &[u8]) -> VkResult<Pipeline> {
+/// `locations`: the vertex attributes the vertex shader reads.
+fn uv_pipeline(ctx: &Arc<Context>, layout: &Arc<PipelineLayout>, name: &str, vert: &[u8], frag: &[u8], locations: &[u32]) -> VkResult<Pipeline> {
     let (stride, mut attrs) = vertex_attributes();
-    if std::ptr::eq(vert, shaders::TSD_STRETCH_VERT) {
-        // The stretch shader reads only position and uv.
-        attrs.retain(|a| a.location == 0 || a.location == 2);
-    }
+    attrs.retain(|a| locations.contains(&a.location));
     Pipeline::graphics(
         ctx,
         layout,
@@ -62,8 +60,8 @@ impl TsdPipelines {
         let material = material_layout(ctx, &[], "tsd_uv.layout")?;
         let s1 = BindingKind::Sampled { count: 1 };
         Ok(TsdPipelines {
-            stretch: uv_pipeline(ctx, &material, "tsd_stretch.pipeline", shaders::TSD_STRETCH_VERT, shaders::TSD_STRETCH_FRAG)?,
-            irradiance: uv_pipeline(ctx, &material, "tsd_irradiance.pipeline", shaders::TSD_UV_VERT, shaders::TSD_IRRADIANCE_FRAG)?,
+            stretch: uv_pipeline(ctx, &material, "tsd_stretch.pipeline", shaders::TSD_STRETCH_VERT, shaders::TSD_STRETCH_FRAG, &[0, 2])?,
+            irradiance: uv_pipeline(ctx, &material, "tsd_irradiance.pipeline", shaders::TSD_UV_VERT, shaders::TSD_IRRADIANCE_FRAG, &[0, 1, 2, 3])?,
             dilate: compute(ctx, &[s1, s1, BindingKind::StorageImage], 0, shaders::TSD_DILATE_COMP, "tsd_dilate.pipeline")?,
             blur: compute(ctx, &[s1, s1, BindingKind::StorageImage], std::mem::size_of::<BlurPush>() as u32, shaders::TSD_BLUR_COMP, "tsd_blur.pipeline")?,
             copy: compute(ctx, &[s1, BindingKind::StorageImage], 0, shaders::TSD_COPY_COMP, "tsd_copy.pipeline")?,

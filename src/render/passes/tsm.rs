@@ -5,8 +5,6 @@
 
 use std::sync::Arc;
 
-use glam::Mat4;
-
 use super::surface::{material_layout, ShadingInputs};
 use super::vertex_attributes;
 use crate::render::graph::{Access, Pass};
@@ -67,7 +65,6 @@ impl TsmPipeline {
 pub struct TsmPass {
     pub light_index: usize,
     pub size: u32,
-    pub light_clip: Mat4,
     pub position: Image,
     pub uv_object: Image,
     pub normal: Image,
@@ -82,7 +79,7 @@ pub struct TsmPass {
 }
 
 impl TsmPass {
-    pub fn new(ctx: &Arc<Context>, pipeline: &Arc<TsmPipeline>, light_index: usize, size: u32, light_clip: Mat4, objects: Vec<usize>, hierarchy: bool) -> VkResult<Self> {
+    pub fn new(ctx: &Arc<Context>, pipeline: &Arc<TsmPipeline>, light_index: usize, size: u32, objects: Vec<usize>, hierarchy: bool) -> VkResult<Self> {
         use raw::ImageUsageFlags as U;
         if hierarchy && size >> (TSM_LEVELS - 1) == 0 {
             return Err(VkError::Other(format!("light #{}: a translucent shadow map needs shadow_map_size >= {}", light_index + 1, 1 << (TSM_LEVELS - 1))));
@@ -98,7 +95,6 @@ impl TsmPass {
         Ok(TsmPass {
             light_index,
             size,
-            light_clip,
             position: img(POSITION_FORMAT, "position")?,
             uv_object: img(UV_FORMAT, "uv_object")?,
             normal: img(NORMAL_FORMAT, "normal")?,

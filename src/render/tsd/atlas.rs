@@ -33,13 +33,8 @@ pub fn triangle_charts(indices: &[u32], vertex_count: usize) -> Vec<u32> {
     indices.chunks_exact(3).map(|t| find(&mut parent, t[0])).collect()
 }
 
-/// Marks texels whose centre lies inside a UV triangle (no fill rule needed: a texel on a shared
-/// edge is marked twice, which is harmless for coverage).
-pub fn coverage(uvs: &[[f32; 2]], indices: &[u32], res: u32) -> Vec<bool> {
-    charts_raster(uvs, indices, &vec![0; indices.len() / 3], res).iter().map(|c| *c != NONE).collect()
-}
-
-/// The chart covering each texel (`NONE` outside every triangle).
+/// The chart covering each texel, by texel centre inside a UV triangle (`NONE` outside every
+/// triangle; no fill rule needed: a texel on a shared edge is simply marked twice).
 pub fn charts_raster(uvs: &[[f32; 2]], indices: &[u32], tri_chart: &[u32], res: u32) -> Vec<u32> {
     let n = res as usize;
     let mut covered = vec![NONE; n * n];
@@ -137,11 +132,11 @@ mod tests {
     fn half_square_covers_half_the_texels() {
         // Triangle (0,0) (1,0) (0,1) in uv covers the lower-left half: in map rows (v flipped)
         // that is the bottom-left triangle of the image.
-        let cov = coverage(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], &[0, 1, 2], 64);
-        let count = cov.iter().filter(|c| **c).count();
+        let cov = charts_raster(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], &[0, 1, 2], &[7], 64);
+        let count = cov.iter().filter(|c| **c != NONE).count();
         assert!((count as i64 - 64 * 64 / 2).abs() <= 64, "{count}");
-        assert!(cov[63 * 64], "bottom-left texel (row 63, uv v ~ 0) is covered");
-        assert!(!cov[63], "top-right texel is not covered");
+        assert_eq!(cov[63 * 64], 7, "bottom-left texel (row 63, uv v ~ 0) is covered by chart 7");
+        assert_eq!(cov[63], NONE, "top-right texel is not covered");
     }
 
     #[test]

@@ -263,9 +263,8 @@ impl Subsurface {
             u.weights[i] = [x.weight.x, x.weight.y, x.weight.z, x.variance];
             u.transmit[i] = [transmit[i].x, transmit[i].y, transmit[i].z, 0.0];
         }
-        let d_min = crate::profiles::Material::new(material.sigma_a, material.sigma_s_prime, material.eta)
-            .map(|m| crate::profiles::translucency::min_valid_thickness(&m))
-            .unwrap_or(0.0);
+        let phys = material.physical();
+        let d_min = if phys.validate().is_ok() { crate::profiles::translucency::min_valid_thickness(&phys) } else { 0.0 };
         u.params = [g.len() as f32, settings_mix, res as f32, d_min];
         let uniforms = Buffer::with_data(ctx, bytemuck::bytes_of(&u), raw::BufferUsageFlags::UNIFORM_BUFFER, &format!("tsd[{n}].uniforms"))?;
         Ok(Subsurface { object: object_index, gaussians: g, albedo_factor, mix, map_resolution: res, uniforms })
@@ -287,10 +286,11 @@ impl Subsurface {
 /// physical set's weights are R_d; a normalized set's colour comes from the albedo, so its
 /// target is T(d) / R_d).
 pub fn translucency_weights(material: &Material, g: &[Gaussian]) -> Vec<Vec3> {
-    use crate::profiles::{translucency, Material as Phys, Model};
-    let Ok(m) = Phys::new(material.sigma_a, material.sigma_s_prime, material.eta) else {
+    use crate::profiles::{translucency, Model};
+    let m = material.physical();
+    if m.validate().is_err() {
         return vec![Vec3::ZERO; g.len()];
-    };
+    }
     let scale = if is_normalized(g) { Model::BetterDipole.total(&m).max(Vec3::splat(1e-4)).recip() } else { Vec3::ONE };
     let v: Vec<f32> = g.iter().map(|g| g.variance).collect();
     translucency::fit_weights(&m, &v, scale)
