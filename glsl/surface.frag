@@ -30,7 +30,17 @@ layout(set = 0, binding = 6) uniform sampler2D tsd_exitance;
 layout(set = 0, binding = 7, std140) uniform TsdBlock {
     TsdParams tsd;
 };
+#ifndef TSM_BACK
 layout(set = 0, binding = 8) uniform sampler2D tsd_shadow;
+#else
+// With translucency the shadow factors come from the shadow maps per pixel, as the reference's:
+// the push descriptor set holds 32 descriptors, and the translucency term's take the place.
+// The per-pixel translucency term on the optimised path reads the chain's levels (the irradiance
+// map for the narrow Gaussians; tsd/adaptive.rs translucency_levels) and the stretch map at the
+// largest resolution (whose texel tsd.params.z counts).
+layout(set = 0, binding = 9) uniform sampler2D levels[MAX_GAUSSIANS];
+layout(set = 0, binding = 13) uniform sampler2D stretch_map;
+#endif
 #endif
 
 #ifdef TSM_GATHER
@@ -76,6 +86,9 @@ layout(set = 0, binding = 12) uniform sampler2D tsm_normal[MAX_LIGHTS];
 #include "material.glsl"
 #include "sss.glsl"
 #include "tsm.glsl"
+#ifdef TSM_BACK
+#include "tsm_back.glsl"
+#endif
 
 #ifdef TSM_GATHER
 // Sum of Gaussians R(r) for a source spread over `area` mm^2: each Gaussian widened by the
@@ -143,90 +156,16 @@ vec3 gathered_exitance(vec3 world) {
 
 #ifdef TSM_BACK
 // Light through the object from its light-facing side (d'Eon et al. 2007, modified TSM): for
-// the light whose translucent shadow map gives the smallest thickness d (mm) at this point,
-// returns sum_i max(t_i exp(-d^2 / 2 v_i) - w_i Q(uv_mm / sigma_i), 0) blur_i(uv_back): where the
-// back point is near in UV space, the blurred level already carries part of its light.
-// The thickness is filtered over 5x5 taps two TSM texels apart on this object, so map texels and
-// depth quantisation do not show.
+// the light whose translucent shadow map gives the smallest thickness d (mm) at this point
+// (tsm_back.glsl), returns sum_i max(t_i exp(-d^2 / 2 v_i) - w_i Q(uv_mm / sigma_i), 0)
+// blur_i(uv_back): where the back point is near in UV space, the blurred level already carries
+// part of its light.
 vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_texel) {
-    float best_d = 1e30;
-    vec2 best_uv = vec2(0.0);
-    float best_graze = 0.0;
-    int count = int(frame.camera_position.w);
-    for (int i = 0; i < count; i++) {
-        if (frame.lights[i].shadow_params.w < 0.5) {
-            continue;
-        }
-        vec2 uv_l;
-        if (!tsm_project(i, world, uv_l)) {
-            continue;
-        }
-        ivec2 size = textureSize(tsm_position[i], 0);
-        ivec2 c = ivec2(uv_l * vec2(size));
-        float centre_dist = texelFetch(tsm_position[i], clamp(c, ivec2(0), size - 1), 0).w;
-        vec2 centre_uv = texelFetch(tsm_uv_object[i], clamp(c, ivec2(0), size - 1), 0).xy;
-        float sum = 0.0;
-        float wsum = 0.0;
-        vec3 nb = vec3(0.0);
-        // The back UV is averaged only over taps near the centre tap's UV: averaging across a
-        // UV seam or a pole would land in an unrelated part of the atlas.
-        vec2 uvb = vec2(0.0);
-        float uvb_w = 0.0;
-        bool centre_ok = false;
-        for (int y = -2; y <= 2; y++) {
-            for (int x = -2; x <= 2; x++) {
-                ivec2 q = clamp(c + 2 * ivec2(x, y), ivec2(0), size - 1);
-                vec4 uo = texelFetch(tsm_uv_object[i], q, 0);
-                if (uo.w < 0.5 || uint(uo.z + 0.5) != pc.extra.y) {
-                    continue;
-                }
-                float dq = texelFetch(tsm_position[i], q, 0).w;
-                // Taps across a depth discontinuity (another part of the object, seen past the
-                // silhouette) would mix unrelated thicknesses.
-                if (abs(dq - centre_dist) > 2.0) {
-                    continue;
-                }
-                centre_ok = centre_ok || (x == 0 && y == 0);
-                float w = exp(-0.5 * float(x * x + y * y));
-                sum += w * dq;
-                nb += w * texelFetch(tsm_normal[i], q, 0).xyz;
-                if (length(uo.xy - centre_uv) < 0.01) {
-                    uvb += w * uo.xy;
-                    uvb_w += w;
-                }
-                wsum += w;
-            }
-        }
-        // The centre tap must be this object too: at the object's silhouette seen from the
-        // light, the back point is not reliable.
-        if (wsum < 1e-3 || !centre_ok || uvb_w <= 0.0) {
-            continue;
-        }
-        float m = light_distance(i, world) - sum / wsum;
-        if (m <= 0.0) {
-            continue;
-        }
-        nb = normalize(nb);
-        vec3 l;
-        vec3 e;
-        light_at(i, world, l, e);
-        // Thickness across the part: along the light ray, projected onto the back normal where
-        // the front and back faces are opposite.
-        float d = m * mix(1.0, abs(dot(nb, l)), clamp(-dot(n_front, nb), 0.0, 1.0));
-        // Where the light grazes the back surface, the TSM's depth and UV change fast from
-        // texel to texel: fade the term out there instead of showing the texels.
-        // Only where the front faces away from this light: a lit point's light is local
-        // scattering (already in the blurred levels), and near the terminator m is noise.
-        float away = clamp(-4.0 * dot(n_front, l), 0.0, 1.0);
-        float graze = smoothstep(0.05, 0.3, abs(dot(nb, l))) * smoothstep(0.2, 0.6, m) * away;
-        if (d < best_d && graze > 0.0) {
-            best_d = d;
-            best_uv = uvb / uvb_w;
-            best_graze = graze;
-        }
-    }
+    float best_d;
+    vec2 best_uv;
+    float best_graze;
     vec3 result = vec3(0.0);
-    if (best_d > 1e29) {
+    if (!tsm_back_point(world, n_front, pc.extra.y, best_d, best_uv, best_graze)) {
         return result;
     }
     float uv_mm = length((best_uv - t_front) * tsd.params.z) * mm_per_texel;
@@ -351,9 +290,15 @@ void main() {
 #elif defined(TSD_TEXTURE)
     vec2 t = vec2(in_uv.x, 1.0 - in_uv.y);
     vec3 exitance = texture(tsd_exitance, t).rgb;
+#ifdef TSM_BACK
+    vec2 st = texture(stretch_map, t).xy;
+    exitance += transmitted_exitance(in_world, s.n, t, max(max(st.x, st.y), 1e-6));
+#endif
     color += exitance * pow(s.albedo, vec3(1.0 - tsd.params.y)) * t_out / PI;
+#ifndef TSM_BACK
     // The texture-space shadow factors serve the specular below (MAX_LIGHTS = 4 channels).
     vec4 shadows = texture(tsd_shadow, t);
+#endif
 #elif defined(TSM_GATHER) || defined(SPLAT)
     // Ambient light reflects like the other techniques' (it enters their irradiance maps): with
     // the set's total reflectance sum(w_i), the albedo and the exit transmission.
@@ -379,17 +324,21 @@ void main() {
         if (n_dot_l <= 0.0) {
             continue;
         }
-#ifdef TSD_TEXTURE
+        float spec = s.spec_scale * specular_term(s.n, v, l, s.roughness, f0);
+#if defined(TSD_TEXTURE) && !defined(TSM_BACK)
         // Inside a penumbra (and where the map's texels straddle a shadow edge) the texel's
         // factor is too coarse for a highlight: those pixels filter the shadow map themselves.
+        // So do highlights brighter than a white Lambertian surface: there the texel's factor
+        // (from a G-buffer texel a little off this pixel's point, or a gutter texel's nearest
+        // covered one) could switch off a highlight that one pixel of polished marble shows
+        // (on marble.toml one such pixel held 92 % of the squared error against the reference).
         float sh = shadows[i];
-        if (sh > 0.002 && sh < 0.998) {
+        if ((sh > 0.002 && sh < 0.998) || spec > 1.0 / PI) {
             sh = shadow_at(i, in_world, s.n);
         }
 #else
         float sh = shadow_at(i, in_world, s.n);
 #endif
-        float spec = s.spec_scale * specular_term(s.n, v, l, s.roughness, f0);
 #ifdef SPLAT
         // The sub-pixel Gaussians' exitance: their weights times the irradiance that entered.
         color += local_w * e * sh * n_dot_l * sss_entry(n_dot_l, s.spec_scale) * s.albedo * t_out / PI;

@@ -20,6 +20,15 @@ fn options(scene: &Scene, technique: Technique) -> RenderOptions {
     o
 }
 
+/// The demo's default options: texture-space diffusion on its unculled path, whose maps depend
+/// on the lights only (frames that only move the camera reuse them) and which takes a new
+/// scattering width live.
+fn demo_options(scene: &Scene, technique: Technique) -> RenderOptions {
+    let mut o = options(scene, technique);
+    o.tsd.reference = true;
+    o
+}
+
 fn check_log(ctx: std::sync::Arc<Context>) {
     let log = ctx.validation_log();
     drop(ctx);
@@ -122,12 +131,12 @@ fn subsurface_settings_apply_live_like_a_renderer_made_with_them() {
         scene.lights = moved_lights(&scene);
         let settings = SubsurfaceSettings { albedo_mix: 0.2, width_scale: 2.5, translucency_scale: 3.0 };
         for technique in [Technique::TsdTsm, Technique::Tsm, Technique::SplatHier] {
-            let mut live = Renderer::new(&ctx, &scene, options(&scene, technique)).unwrap();
+            let mut live = Renderer::new(&ctx, &scene, demo_options(&scene, technique)).unwrap();
             let before = live.render().unwrap();
             live.set_subsurface(&settings).unwrap();
             let after = live.render().unwrap();
             assert_ne!(before.ldr_rgba8, after.ldr_rgba8, "{technique:?}: the settings change the image");
-            let mut o = options(&scene, technique);
+            let mut o = demo_options(&scene, technique);
             o.subsurface = settings.clone();
             let expected = Renderer::new(&ctx, &scene, o).unwrap().render().unwrap();
             assert!(after.ldr_rgba8 == expected.ldr_rgba8, "{technique:?}: live settings differ from a new renderer's");
@@ -220,8 +229,8 @@ fn frames_that_only_move_the_camera_reuse_the_light_work() {
         camera.position = camera.target + (camera.position - camera.target) * 1.3 + Vec3::new(40.0, 0.0, 0.0);
         let moved = moved_lights(&scene);
         for technique in [Technique::TsdTsm, Technique::Tsm] {
-            let mut live = Renderer::new(&ctx, &scene, options(&scene, technique)).unwrap();
-            let mut full = Renderer::new(&ctx, &scene, options(&scene, technique)).unwrap();
+            let mut live = Renderer::new(&ctx, &scene, demo_options(&scene, technique)).unwrap();
+            let mut full = Renderer::new(&ctx, &scene, demo_options(&scene, technique)).unwrap();
             live.set_reuse_light_work(true);
             let first = live.render().unwrap();
             assert!(!live.reused_light_work(), "the first frame renders every map");

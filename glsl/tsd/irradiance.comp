@@ -46,47 +46,7 @@ layout(set = 0, binding = 16, rgba32f) uniform writeonly image2D back_dst;
 // Thickness (mm) stored where no light's map holds this texel's back: no light comes through.
 const float NO_BACK_MM = 50.0;
 
-// The translucency inputs of this texel, as the reference path's per-pixel term (surface.frag,
-// TSM_BACK) computes them, from one light-view texel: for the light whose map gives the
-// smallest thickness d and lets light through (the front faces away from it, the back is not
-// grazed), d, the back point's map coordinate and that weight.
-void back_point(vec3 world, vec3 n_front, out float best_d, out vec2 best_uv, out float best_graze) {
-    best_d = NO_BACK_MM;
-    best_uv = vec2(0.0);
-    best_graze = 0.0;
-    int count = int(frame.camera_position.w);
-    for (int i = 0; i < count; i++) {
-        if (frame.lights[i].shadow_params.w < 0.5) {
-            continue;
-        }
-        vec2 uv_l;
-        if (!tsm_project(i, world, uv_l)) {
-            continue;
-        }
-        ivec2 size = textureSize(tsm_position[i], 0);
-        ivec2 c = clamp(ivec2(uv_l * vec2(size)), ivec2(0), size - 1);
-        vec4 uo = texelFetch(tsm_uv_object[i], c, 0);
-        if (uo.w < 0.5 || uint(uo.z + 0.5) != pc.extra.y) {
-            continue;
-        }
-        float m = light_distance(i, world) - texelFetch(tsm_position[i], c, 0).w;
-        if (m <= 0.0) {
-            continue;
-        }
-        vec3 nb = normalize(texelFetch(tsm_normal[i], c, 0).xyz);
-        vec3 l;
-        vec3 e;
-        light_at(i, world, l, e);
-        float d = m * mix(1.0, abs(dot(nb, l)), clamp(-dot(n_front, nb), 0.0, 1.0));
-        float away = clamp(-4.0 * dot(n_front, l), 0.0, 1.0);
-        float graze = smoothstep(0.05, 0.3, abs(dot(nb, l))) * smoothstep(0.2, 0.6, m) * away;
-        if (graze > 0.0 && d < best_d) {
-            best_d = d;
-            best_uv = uo.xy;
-            best_graze = graze;
-        }
-    }
-}
+#include "tsm_back.glsl"
 #endif
 
 void main() {
@@ -139,7 +99,10 @@ void main() {
     float d;
     vec2 uv_back;
     float graze;
-    back_point(world, s.n, d, uv_back, graze);
+    // The same back point as the reference path's per-pixel term (tsm_back.glsl), at this texel.
+    if (!tsm_back_point(world, s.n, pc.extra.y, d, uv_back, graze)) {
+        d = NO_BACK_MM;
+    }
     irradiance.a = 1.0 + d;
     imageStore(back_dst, p, vec4(uv_back, graze, d));
 #endif

@@ -126,20 +126,20 @@ pub fn estimate(scene: &Scene, options: &RenderOptions) -> MemoryEstimate {
             let o = &scene.objects[i];
             let res = options.tsd.map_resolution.unwrap_or(o.map_resolution);
             let k = scene.materials[o.material].sog.as_ref().map(|g| g.len()).unwrap_or(0) as u64;
-            if options.tsd.uses_reference(t == super::Technique::TsdTsm) {
+            if options.tsd.reference {
                 let maps = (2 * k + 4) * image(res, res, MAP_FORMAT) + 2 * image(res, res, raw::Format::R32_UINT);
                 push(format!("tsd maps of \"{}\" ({} maps of {res}², 2 index maps)", o.name, 2 * k + 4), maps);
             } else {
                 // The optimised path: every size class's maps, levels and tile lists.
                 let variances: Vec<f32> =
                     scene.materials[o.material].sog.iter().flatten().map(|g| g.variance).collect();
-                let translucency = t == super::Technique::TsdTsm;
-                let maps = super::tsd::adaptive::memory_bytes(o, &variances, &options.tsd, translucency);
+                let texture_space = t == super::Technique::TsdTsm && options.tsd.texture_space_translucency;
+                let maps = super::tsd::adaptive::memory_bytes(o, &variances, &options.tsd, texture_space);
                 push(format!("tsd maps of \"{}\" (size classes up to {res}²)", o.name), maps);
             }
         }
     }
-    if t.uses_tsd() && !options.tsd.uses_reference(t == super::Technique::TsdTsm) && !sss.is_empty() {
+    if t.uses_tsd() && !options.tsd.reference && !sss.is_empty() {
         use super::tsd::visibility::{
             target_size, DEPTH_FORMAT as VDEPTH, FOOTPRINT_FORMAT, MAP_FORMAT as VMAP, WORLD_FORMAT,
         };

@@ -59,12 +59,12 @@ struct Spec {
 }
 
 /// The images of one size class.
-fn class_specs(p: &ClassPlan, translucency: bool) -> Vec<Spec> {
+fn class_specs(p: &ClassPlan, texture_space: bool) -> Vec<Spec> {
     let r = p.res;
     let sq = |role, format| Spec { role, width: r, height: r, format };
     let mut v: Vec<Spec> = GBUFFER_FORMATS.iter().enumerate().map(|(i, f)| sq(Role::GBuffer(i), *f)).collect();
     v.extend([sq(Role::Dilated, MAP_FORMAT), sq(Role::Shadow, SHADOW_FORMAT), sq(Role::Exitance, MAP_FORMAT)]);
-    if translucency {
+    if texture_space {
         v.push(sq(Role::Back, BACK_FORMAT));
     }
     v.push(sq(Role::Nearest, raw::Format::R32_UINT));
@@ -83,13 +83,14 @@ fn plans(variances: &[f32], max_res: u32, stats: &AtlasStats, fixed: bool) -> Ve
 }
 
 /// What the optimised maps of an object allocate, bytes (the memory estimate).
-pub fn memory_bytes(object: &Object, variances: &[f32], settings: &TsdSettings, translucency: bool) -> u64 {
+/// `texture_space`: tsd+tsm with the translucency term in texture space (its inputs' maps).
+pub fn memory_bytes(object: &Object, variances: &[f32], settings: &TsdSettings, texture_space: bool) -> u64 {
     let Some(uvs) = object.mesh.uvs.as_ref() else { return 0 };
     let max_res = settings.map_resolution.unwrap_or(object.map_resolution);
     let stats = AtlasStats::of_mesh(&object.mesh.positions, uvs, &object.mesh.indices, object.transform);
     let plans = plans(variances, max_res, &stats, settings.map_resolution.is_some());
     let img = |s: &Spec| s.width as u64 * s.height as u64 * texel_bytes(s.format);
-    let classes: u64 = plans.iter().flat_map(|p| class_specs(p, translucency)).map(|s| img(&s)).sum();
+    let classes: u64 = plans.iter().flat_map(|p| class_specs(p, texture_space)).map(|s| img(&s)).sum();
     let stretch = (1 + variances.len() as u64) * max_res as u64 * max_res as u64 * texel_bytes(MAP_FORMAT);
     let specs: Vec<_> = plans.iter().map(|p| visibility::list_specs(p, &stats, max_res)).collect();
     classes + stretch + visibility::culling_bytes(max_res, &specs)
@@ -99,7 +100,7 @@ pub struct ClassMaps {
     pub plan: ClassPlan,
     /// World position (coverage in w), normal, tangent per texel (gbuffer.frag).
     pub gbuffer: [Image; 3],
-    /// tsd+tsm: the translucency inputs (irradiance.comp).
+    /// tsd+tsm with the translucency term in texture space: its inputs (irradiance.comp).
     pub back: Option<Image>,
     /// The dilated irradiance map, and per texel each light's shadow factor.
     pub dilated: Image,
@@ -139,7 +140,7 @@ impl AdaptiveMaps {
         sss: Subsurface,
         object: &Object,
         settings: &TsdSettings,
-        translucency: bool,
+        texture_space: bool,
         bounds: (Vec3, f32),
     ) -> VkResult<AdaptiveMaps> {
         let n = &object.name;
@@ -183,7 +184,7 @@ impl AdaptiveMaps {
             let mut levels: Vec<Option<Image>> = (0..variances.len()).map(|_| None).collect();
             let mut temps: Vec<Option<Image>> = (0..variances.len()).map(|_| None).collect();
             let storage = U::STORAGE | U::TRANSFER_DST;
-            for s in class_specs(&p, translucency) {
+            for s in class_specs(&p, texture_space) {
                 let (w, h) = (s.width, s.height);
                 match s.role {
                     Role::GBuffer(i) => {
@@ -446,7 +447,7 @@ impl AdaptiveMaps {
         }
         let narrow_mask =
             (0..p.levels.len()).filter(|&k| p.levels[k] == LevelKind::Narrow).fold(0u32, |m, k| m | (1 << k));
-        let levels: Vec<&Image> = (0..p.levels.len()).map(|k| m.levels[k].as_ref().unwrap_or(&m.dilated)).collect();
+        let levels: Vec<&Image> = m.levels.iter().map(|l| l.as_ref().unwrap_or(&m.dilated)).collect();
         let fp = FinalPass {
             pipelines,
             object: o,
@@ -470,6 +471,15 @@ impl AdaptiveMaps {
             samplers: cx.samplers,
         };
         cx.runner.run(cx.rec, &fp, &io)
+    }
+
+    /// Per Gaussian, what the per-pixel translucency term reads at the back point, of the last
+    /// frame's class: the wide levels, and for the narrow ones the irradiance map (their
+    /// transmission, t_i exp(-d^2 / 2 v_i) with d at least the fit's thinnest slab, is
+    /// negligible, and the reference's narrow levels differ from it by under a texel of blur).
+    pub fn translucency_levels(&self) -> Vec<&Image> {
+        let m = self.current();
+        m.levels.iter().map(|l| l.as_ref().unwrap_or(&m.dilated)).collect()
     }
 
     /// Images for tests and debugging, of the last frame's class.
@@ -505,17 +515,4 @@ impl AdaptiveMaps {
         }
         v
     }
-}
-
-/// The light-view map size of the optimised tsd+tsm for these objects (plan::light_view_size,
-/// the largest any object asks for), or `None` when no object has UVs.
-pub fn light_view_size(objects: &[(&Object, u32)], bounds_radius: f32, cap: u32) -> Option<u32> {
-    objects
-        .iter()
-        .filter_map(|(o, res)| {
-            let uvs = o.mesh.uvs.as_ref()?;
-            let stats = AtlasStats::of_mesh(&o.mesh.positions, uvs, &o.mesh.indices, o.transform);
-            Some(plan::light_view_size(bounds_radius, &stats, *res, cap))
-        })
-        .max()
 }

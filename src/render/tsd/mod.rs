@@ -4,16 +4,16 @@
 //! light-view maps add light through thin parts (d'Eon's modified translucent shadow maps).
 //!
 //! Two paths:
-//! - **optimised** (the default for `tsd`; for `tsd+tsm` only with
-//!   `TsdSettings::texture_space_translucency`, whose image is not yet within 2 % of the
-//!   reference's; `adaptive.rs`, `plan.rs`, `visibility.rs`): after Jimenez and
+//! - **optimised** (the default; `adaptive.rs`, `plan.rs`, `visibility.rs`): after Jimenez and
 //!   Gutierrez 2008, only the texels the camera can see (and, with translucency, the back points
 //!   the translucency term reads) are lit and blurred, within a margin of the widest Gaussian;
 //!   the map resolution follows the object's size on screen (size classes allocated at
 //!   creation); wide Gaussians are blurred at half, quarter or eighth resolution with exact
-//!   variance accounting; the weighted sum of the levels and the translucency term (thickness
-//!   computed in the irradiance pass and blurred with the chain, as in d'Eon et al.) are
-//!   evaluated in texture space, and the surface pass reads one texel.
+//!   variance accounting; the weighted sum of the levels is evaluated in texture space, and the
+//!   surface pass reads one texel. With translucency, the surface pass adds the light through
+//!   thin parts per pixel from the optimised levels, as the reference does
+//!   (`TsdSettings::texture_space_translucency` evaluates it per texel in the irradiance and
+//!   final passes instead, as d'Eon et al. do, which is further from the reference).
 //! - **reference** (`TsdSettings::reference`, `--tsd-reference`; `maps.rs`): every texel lit
 //!   and blurred at the full resolution, the levels summed and the translucency gathered (5x5
 //!   light-view texels) per pixel in the surface pass.
@@ -37,7 +37,7 @@ use super::passes::surface::camera_pipeline;
 use super::shading::{Samplers, ShadingInputs};
 use super::subsurface::{subsurface_objects, Subsurface, SubsurfaceSettings};
 use super::technique::{PassContext, Setup, SubsurfaceTechnique, SurfaceDraw};
-use crate::scene::{Light, Object};
+use crate::scene::Light;
 use crate::vk::{shaders, Bind, Context, Descriptor, Image, Pipeline, Sampler, Stages, Usage, VkError, VkResult};
 use adaptive::AdaptiveMaps;
 use maps::TsdMaps;
@@ -60,20 +60,13 @@ pub struct TsdSettings {
     /// translucency gathered per pixel (`--tsd-reference`; the optimised path is compared with
     /// it).
     pub reference: bool,
-    /// With translucency (`tsd+tsm`), take the optimised path too, with the translucency term
-    /// in texture space (d'Eon et al.: thickness and back irradiance in the irradiance pass,
-    /// the term summed in the final pass). Off by default: on skin-backlit at 1280x720 it is
-    /// 3.9 % relative RMSE from the reference (at the ear's rim and inner fold), over the 2 %
-    /// the optimisation may cost; `tsd+tsm` then renders with the reference path.
+    /// On the optimised path with translucency (`tsd+tsm`), evaluate the translucency term in
+    /// texture space (d'Eon et al.: the back point in the irradiance pass, the term summed in
+    /// the final pass) instead of per pixel in the surface pass. Off by default: the back point
+    /// changes fast along a thin rim, and the map's texels there are coarser than the pixels,
+    /// so on skin-backlit it is 5.2 % relative RMSE from the reference (at the ear's rim),
+    /// over the 2 % the optimisation may cost (`examples/tsd_paths.rs`).
     pub texture_space_translucency: bool,
-}
-
-impl TsdSettings {
-    /// Whether a technique with (`translucency`) or without translucency renders with the
-    /// reference path.
-    pub fn uses_reference(&self, translucency: bool) -> bool {
-        self.reference || (translucency && !self.texture_space_translucency)
-    }
 }
 
 impl Default for TsdSettings {
@@ -97,6 +90,8 @@ pub struct TsmSettings {
 
 pub struct TsdTechnique {
     objects: Objects,
+    /// tsd+tsm on the optimised path: the surface pass adds the translucency term per pixel.
+    per_pixel_translucency: bool,
     pipelines: TsdPipelines,
     /// The surface variant: `tsd_final`, `tsd_tsm_final` (reference) or `tsd_texture_final`.
     surface: Pipeline,
@@ -128,9 +123,9 @@ impl TsdTechnique {
             return Ok(None);
         }
         let o = setup.options;
-        let reference = o.tsd.uses_reference(translucency);
+        let reference = o.tsd.reference;
+        let texture_space = translucency && o.tsd.texture_space_translucency;
         let draws: Vec<usize> = sss.iter().map(|(i, _)| *i).collect();
-        let bounds = setup.gpu.bounds_of(&draws);
         let mut subsurface = Vec::new();
         for (i, g) in sss {
             let obj = &setup.scene.objects[i];
@@ -138,13 +133,6 @@ impl TsdTechnique {
             let s = Subsurface::new(setup.ctx, i, obj, &setup.scene.materials[obj.material], g, &o.subsurface, res)?;
             subsurface.push((obj, s));
         }
-        let tsm_resolution = if reference || !translucency {
-            o.tsm.resolution
-        } else {
-            let cap = setup.scene.lights.iter().map(|l| l.shadow_map_size.min(2048)).max().unwrap_or(1024);
-            let objs: Vec<(&Object, u32)> = subsurface.iter().map(|(obj, s)| (*obj, s.map_resolution)).collect();
-            o.tsm.resolution.or(adaptive::light_view_size(&objs, bounds.1, cap))
-        };
         let objects = if reference {
             let mut v = Vec::new();
             for (obj, s) in subsurface {
@@ -155,21 +143,24 @@ impl TsdTechnique {
             let mut v = Vec::new();
             for (obj, s) in subsurface {
                 let b = setup.gpu.bounds_of(&[s.object]);
-                v.push(AdaptiveMaps::new(setup.ctx, setup.upload, s, obj, &o.tsd, translucency, b)?);
+                v.push(AdaptiveMaps::new(setup.ctx, setup.upload, s, obj, &o.tsd, texture_space, b)?);
             }
             Objects::Optimised(Box::new(Optimised {
                 maps: v,
-                pipelines: FastPipelines::new(setup.ctx, translucency)?,
+                pipelines: FastPipelines::new(setup.ctx, translucency, texture_space)?,
                 visibility: None,
                 width_scale: o.subsurface.width_scale,
             }))
         };
         let translucency = if translucency {
-            Some(LightViewMaps::new(setup.ctx, setup.upload, setup.scene, setup.gpu, draws, false, tsm_resolution)?)
+            Some(LightViewMaps::new(setup.ctx, setup.upload, setup.scene, setup.gpu, draws, false, o.tsm.resolution)?)
         } else {
             None
         };
         let surface = match (&objects, translucency.is_some()) {
+            (Objects::Optimised(_), true) if !texture_space => {
+                camera_pipeline(setup.ctx, "tsd_texture_tsm_final.pipeline", shaders::TSD_TEXTURE_TSM_FINAL_FRAG)?
+            }
             (Objects::Optimised(_), _) => {
                 camera_pipeline(setup.ctx, "tsd_texture_final.pipeline", shaders::TSD_TEXTURE_FINAL_FRAG)?
             }
@@ -177,6 +168,7 @@ impl TsdTechnique {
             (_, false) => camera_pipeline(setup.ctx, "tsd_final.pipeline", shaders::TSD_FINAL_FRAG)?,
         };
         Ok(Some(TsdTechnique {
+            per_pixel_translucency: translucency.is_some() && !reference && !texture_space,
             objects,
             pipelines: TsdPipelines::new(setup.ctx)?,
             surface,
@@ -335,8 +327,18 @@ impl SubsurfaceTechnique for TsdTechnique {
             Objects::Optimised(o) => {
                 for m in &o.maps {
                     v.push(Access::read(&m.current().exitance, Usage::SAMPLED_FRAGMENT));
-                    v.push(Access::read(&m.current().shadow, Usage::SAMPLED_FRAGMENT));
                     v.push(Access::read(&m.sss.uniforms, Usage::Uniform(Stages::FRAGMENT)));
+                    if !self.per_pixel_translucency {
+                        v.push(Access::read(&m.current().shadow, Usage::SAMPLED_FRAGMENT));
+                    } else {
+                        v.extend(m.translucency_levels().into_iter().map(|l| Access::read(l, Usage::SAMPLED_FRAGMENT)));
+                        v.push(Access::read(&m.stretch_dilated, Usage::SAMPLED_FRAGMENT));
+                    }
+                }
+                if let (true, Some(t)) = (self.per_pixel_translucency, &self.translucency) {
+                    v.extend(
+                        t.fragment_reads(&[&|l| Some(&l.position), &|l| Some(&l.uv_object), &|l| Some(&l.normal)]),
+                    );
                 }
             }
         }
@@ -363,11 +365,25 @@ impl SubsurfaceTechnique for TsdTechnique {
             }
             Objects::Optimised(o) => {
                 let m = o.maps.iter().find(|m| m.sss.object == object)?;
-                let binds = vec![
+                let mut binds = vec![
                     Bind::new("tsd_exitance", Descriptor::Sampled(&m.current().exitance, &samplers.linear)),
                     Bind::new("TsdBlock", Descriptor::Uniform(&m.sss.uniforms)),
-                    Bind::new("tsd_shadow", Descriptor::Sampled(&m.current().shadow, &samplers.linear)),
                 ];
+                if !self.per_pixel_translucency {
+                    binds.push(Bind::new("tsd_shadow", Descriptor::Sampled(&m.current().shadow, &samplers.linear)));
+                }
+                if let (true, Some(t)) = (self.per_pixel_translucency, &self.translucency) {
+                    let mut levels: Vec<(&Image, &Sampler)> =
+                        m.translucency_levels().into_iter().map(|l| (l, &samplers.linear)).collect();
+                    while levels.len() < MAX_GAUSSIANS {
+                        levels.push(levels[0]);
+                    }
+                    binds.push(Bind::new("levels", Descriptor::SampledArray(levels)));
+                    binds.push(Bind::new("stretch_map", Descriptor::Sampled(&m.stretch_dilated, &samplers.linear)));
+                    binds.push(t.bind("tsm_position", &samplers.nearest, |l| Some(&l.position)));
+                    binds.push(t.bind("tsm_uv_object", &samplers.nearest, |l| Some(&l.uv_object)));
+                    binds.push(t.bind("tsm_normal", &samplers.nearest, |l| Some(&l.normal)));
+                }
                 Some(SurfaceDraw { pipeline: &self.surface, binds, push: m.push(mat, model) })
             }
         }

@@ -299,9 +299,10 @@ pub const GBUFFER_FORMATS: [raw::Format; 3] =
 pub const SHADOW_FORMAT: raw::Format = raw::Format::R8G8B8A8_UNORM;
 
 impl FastPipelines {
-    /// `translucency`: the tsd+tsm variants (translucency inputs in the irradiance pass, back
-    /// cells in the scatter, the transmitted term in the final pass).
-    pub fn new(ctx: &Arc<Context>, translucency: bool) -> VkResult<Self> {
+    /// `translucency`: tsd+tsm, whose scatter also marks the back points' cells;
+    /// `texture_space`: its translucency term in texture space (inputs in the irradiance pass,
+    /// the transmitted term in the final pass).
+    pub fn new(ctx: &Arc<Context>, translucency: bool, texture_space: bool) -> VkResult<Self> {
         let gbuffer = uv_pipeline_into(
             ctx,
             "tsd_gbuffer.pipeline",
@@ -333,11 +334,12 @@ impl FastPipelines {
                 additive_blend: false,
             },
         )?;
-        let (irradiance, scatter, final_spv) = if translucency {
-            (shaders::TSD_IRRADIANCE_TSM_COMP, shaders::TSD_CULL_SCATTER_TSM_COMP, shaders::TSD_FINAL_TSM_COMP)
+        let (irradiance, final_spv) = if texture_space {
+            (shaders::TSD_IRRADIANCE_TSM_COMP, shaders::TSD_FINAL_TSM_COMP)
         } else {
-            (shaders::TSD_IRRADIANCE_COMP, shaders::TSD_CULL_SCATTER_COMP, shaders::TSD_FINAL_COMP)
+            (shaders::TSD_IRRADIANCE_COMP, shaders::TSD_FINAL_COMP)
         };
+        let scatter = if translucency { shaders::TSD_CULL_SCATTER_TSM_COMP } else { shaders::TSD_CULL_SCATTER_COMP };
         Ok(FastPipelines {
             gbuffer,
             irradiance: Pipeline::compute(ctx, irradiance, "tsd_irradiance_tiled.pipeline")?,

@@ -289,15 +289,6 @@ pub fn margin_cells(margin_mm: f32, stats: &AtlasStats, max_res: u32) -> u32 {
     ((margin_mm / cell.max(1e-6)).ceil() as u32).min(MAX_MARGIN_CELLS)
 }
 
-/// Light-view map size for the texture-space translucency: texels about twice the atlas's
-/// typical texel (the thickness is blurred in texture space and the back irradiance read from
-/// the blurred levels), a power of two in 256..=`cap`.
-pub fn light_view_size(bounds_radius: f32, stats: &AtlasStats, max_res: u32, cap: u32) -> u32 {
-    let texel = 2.0 * stats.median / max_res as f32;
-    let want = (2.0 * bounds_radius / texel.max(1e-6)).max(1.0);
-    (want as u32).next_power_of_two().clamp(256.min(cap), cap)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -402,11 +393,5 @@ mod tests {
         assert_eq!(margin_cells(4.0, &stats, 1024), 1);
         assert_eq!(margin_cells(4.1, &stats, 1024), 2);
         assert_eq!(margin_cells(1e9, &stats, 1024), MAX_MARGIN_CELLS);
-        assert_eq!(
-            light_view_size(320.0, &AtlasStats { median: 0.7 * 1024.0, dense: 1.0, coarse: 0.7 * 1024.0 }, 1024, 2048),
-            512
-        );
-        assert_eq!(light_view_size(1.0, &stats, 1024, 2048), 256);
-        assert_eq!(light_view_size(1e6, &stats, 1024, 1024), 1024);
     }
 }

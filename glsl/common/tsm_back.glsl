@@ -1,0 +1,96 @@
+// The back point of a thin part, from the translucent shadow maps (d'Eon et al. 2007, modified
+// TSM). Needs frame.glsl, lights.glsl, tsm.glsl and the samplers tsm_position, tsm_uv_object
+// and tsm_normal (one per light). Shared by the per-pixel term (surface.frag, TSM_BACK) and the
+// texture-space one (tsd/irradiance.comp, TSM), so the two differ only in where they evaluate.
+#ifndef LUCENT_TSM_BACK_GLSL
+#define LUCENT_TSM_BACK_GLSL
+
+// For the light whose map gives the smallest thickness d (mm) at `world` and lets light through
+// (the front faces away from it, the back is not grazed): d, the back point's map coordinate
+// and the weight that lets the light through. False where no light does.
+// The thickness is filtered over 5x5 taps two TSM texels apart on `object`, so map texels and
+// depth quantisation do not show.
+bool tsm_back_point(vec3 world, vec3 n_front, uint object, out float best_d, out vec2 best_uv, out float best_graze) {
+    best_d = 1e30;
+    best_uv = vec2(0.0);
+    best_graze = 0.0;
+    int count = int(frame.camera_position.w);
+    for (int i = 0; i < count; i++) {
+        if (frame.lights[i].shadow_params.w < 0.5) {
+            continue;
+        }
+        vec3 l;
+        vec3 e;
+        light_at(i, world, l, e);
+        // Only where the front faces away from this light: a lit point's light is local
+        // scattering (already in the blurred levels), and near the terminator m is noise.
+        float away = clamp(-4.0 * dot(n_front, l), 0.0, 1.0);
+        if (away <= 0.0) {
+            continue;
+        }
+        vec2 uv_l;
+        if (!tsm_project(i, world, uv_l)) {
+            continue;
+        }
+        ivec2 size = textureSize(tsm_position[i], 0);
+        ivec2 c = ivec2(uv_l * vec2(size));
+        float centre_dist = texelFetch(tsm_position[i], clamp(c, ivec2(0), size - 1), 0).w;
+        vec2 centre_uv = texelFetch(tsm_uv_object[i], clamp(c, ivec2(0), size - 1), 0).xy;
+        float sum = 0.0;
+        float wsum = 0.0;
+        vec3 nb = vec3(0.0);
+        // The back UV is averaged only over taps near the centre tap's UV: averaging across a
+        // UV seam or a pole would land in an unrelated part of the atlas.
+        vec2 uvb = vec2(0.0);
+        float uvb_w = 0.0;
+        bool centre_ok = false;
+        for (int y = -2; y <= 2; y++) {
+            for (int x = -2; x <= 2; x++) {
+                ivec2 q = clamp(c + 2 * ivec2(x, y), ivec2(0), size - 1);
+                vec4 uo = texelFetch(tsm_uv_object[i], q, 0);
+                if (uo.w < 0.5 || uint(uo.z + 0.5) != object) {
+                    continue;
+                }
+                float dq = texelFetch(tsm_position[i], q, 0).w;
+                // Taps across a depth discontinuity (another part of the object, seen past the
+                // silhouette) would mix unrelated thicknesses.
+                if (abs(dq - centre_dist) > 2.0) {
+                    continue;
+                }
+                centre_ok = centre_ok || (x == 0 && y == 0);
+                float w = exp(-0.5 * float(x * x + y * y));
+                sum += w * dq;
+                nb += w * texelFetch(tsm_normal[i], q, 0).xyz;
+                if (length(uo.xy - centre_uv) < 0.01) {
+                    uvb += w * uo.xy;
+                    uvb_w += w;
+                }
+                wsum += w;
+            }
+        }
+        // The centre tap must be this object too: at the object's silhouette seen from the
+        // light, the back point is not reliable.
+        if (wsum < 1e-3 || !centre_ok || uvb_w <= 0.0) {
+            continue;
+        }
+        float m = light_distance(i, world) - sum / wsum;
+        if (m <= 0.0) {
+            continue;
+        }
+        nb = normalize(nb);
+        // Thickness across the part: along the light ray, projected onto the back normal where
+        // the front and back faces are opposite.
+        float d = m * mix(1.0, abs(dot(nb, l)), clamp(-dot(n_front, nb), 0.0, 1.0));
+        // Where the light grazes the back surface, the TSM's depth and UV change fast from
+        // texel to texel: fade the term out there instead of showing the texels.
+        float graze = smoothstep(0.05, 0.3, abs(dot(nb, l))) * smoothstep(0.2, 0.6, m) * away;
+        if (d < best_d && graze > 0.0) {
+            best_d = d;
+            best_uv = uvb / uvb_w;
+            best_graze = graze;
+        }
+    }
+    return best_d < 1e29;
+}
+
+#endif
