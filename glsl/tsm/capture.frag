@@ -2,7 +2,8 @@
 // Translucent shadow map texel (Dachsbacher & Stamminger 2003): the light-facing surface's
 // position and distance to the light (mm), its UV and object, its normal, and the flux that
 // enters it: irradiance (shadowed by opaque occluders, Fresnel-transmitted, pre-scatter albedo)
-// times the surface area the texel covers.
+// times the surface area the texel covers. GEOMETRY (capture_geometry.frag): the first three
+// only, with no shading (texture-space diffusion's translucency term reads nothing else).
 #include "frame.glsl"
 
 layout(set = 0, binding = 1) uniform sampler2D albedo_tex;
@@ -20,18 +21,24 @@ layout(set = 0, binding = 5) uniform sampler2DShadow shadow_maps[MAX_LIGHTS];
 layout(location = 0) in vec3 in_world;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
+#ifndef GEOMETRY
 layout(location = 3) in vec4 in_tangent;
+#endif
 
 layout(location = 0) out vec4 out_position;   // world xyz, distance to the light
 layout(location = 1) out vec4 out_uv_object;  // map coordinate t = (u, 1 - v), object index, 1
 layout(location = 2) out vec4 out_normal;     // geometric world normal facing the light; w: its cosine
+#ifndef GEOMETRY
 layout(location = 3) out vec4 out_flux;       // rgb: flux entering (irradiance x area), a: area mm^2
+#endif
 
 void main() {
     int li = int(pc.extra.x);
     vec3 l;
     vec3 e;
     light_at(li, in_world, l, e);
+    float cos_geo = max(abs(dot(normalize(in_normal), l)), 0.1);
+#ifndef GEOMETRY
     SurfacePoint s = surface_point(in_world, in_normal, in_uv, in_tangent, true);
     vec3 n = s.n;
     if (dot(n, l) < 0.0) {
@@ -47,9 +54,10 @@ void main() {
     vec3 lx = dx - dot(dx, l) * l;
     vec3 ly = dy - dot(dy, l) * l;
     float cross_section = length(cross(lx, ly));
-    float cos_geo = max(abs(dot(normalize(in_normal), l)), 0.1);
     float area = cross_section / cos_geo;
     vec3 irradiance = e * n_dot_l * t_in * shadow_at(li, in_world, n) * pow(s.albedo, vec3(pc.params.w));
+    out_flux = vec4(irradiance * area, area);
+#endif
     out_position = vec4(in_world, light_distance(li, in_world));
     out_uv_object = vec4(in_uv.x, 1.0 - in_uv.y, float(pc.extra.y), 1.0);
     // The geometric normal (facing the light), not the normal-mapped one: the maps' users want
@@ -57,5 +65,4 @@ void main() {
     // geometric cosine, so splatting knows how anisotropic the samples' spacing is.
     vec3 ng = normalize(in_normal);
     out_normal = vec4(dot(ng, l) < 0.0 ? -ng : ng, cos_geo);
-    out_flux = vec4(irradiance * area, area);
 }

@@ -29,14 +29,27 @@ pub struct LightView {
     /// Map coordinate (u, 1 - v), object index, coverage.
     pub uv_object: Image,
     pub normal: Image,
-    /// rgb: entering flux (irradiance x texel area), a: area (mm^2).
-    pub flux: Image,
+    /// rgb: entering flux (irradiance x texel area), a: area (mm^2); `None` for maps of the
+    /// geometry only (`Contents::Geometry`).
+    pub flux: Option<Image>,
     pub(crate) depth: Image,
     /// Levels 1.. of the hierarchy, side by side in one atlas each (flux, position; placement in
     /// glsl/common/tsm_atlas.glsl); `None` without a hierarchy.
     pub atlas: Option<(Image, Image)>,
     /// World -> light clip space, fitted to the subsurface objects.
     pub matrix: glam::Mat4,
+}
+
+/// What the light-view maps hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Contents {
+    /// Position and distance, UV and object, normal: what texture-space diffusion's translucency
+    /// term reads. The capture shades nothing, which halves its cost.
+    Geometry,
+    /// Also the entering flux (splatting's samples).
+    Flux,
+    /// Also the flux/position hierarchy (the stand-alone TSM gather).
+    FluxHierarchy,
 }
 
 /// The light-view maps of every directional or spot light that casts shadows.
@@ -52,7 +65,7 @@ pub struct LightViewMaps {
 }
 
 impl LightViewMaps {
-    /// Maps for the scene's lights covering `objects`. `hierarchy`: also build the mip atlases;
+    /// Maps for the scene's lights covering `objects`, holding `contents`;
     /// `resolution`: overrides each light's shadow-map size (at most 2048 by default). A point
     /// light is an error: its light-view map would need a cube map.
     pub fn new(
@@ -61,10 +74,10 @@ impl LightViewMaps {
         scene: &Scene,
         gpu: &GpuScene,
         objects: Vec<usize>,
-        hierarchy: bool,
+        contents: Contents,
         resolution: Option<u32>,
     ) -> VkResult<Self> {
-        let pipelines = Arc::new(LightViewPipelines::new(ctx)?);
+        let pipelines = Arc::new(LightViewPipelines::new(ctx, contents != Contents::Geometry)?);
         let (c, r) = gpu.bounds_of(&objects);
         let mut views = Vec::new();
         for (i, l) in scene.lights.iter().enumerate().take(MAX_LIGHTS) {
@@ -79,7 +92,7 @@ impl LightViewMaps {
             }
             let Some(m) = lights::shadow_matrix(l, c, r) else { continue };
             let size = resolution.unwrap_or(l.shadow_map_size.min(2048));
-            views.push(LightView::new(ctx, i, size, hierarchy, m)?);
+            views.push(LightView::new(ctx, i, size, contents, m)?);
         }
         let dummy = super::gpu_scene::upload_image(
             ctx,
@@ -168,14 +181,28 @@ impl LightViewMaps {
             v.push((format!("tsm[{i}].position"), &l.position));
             v.push((format!("tsm[{i}].uv_object"), &l.uv_object));
             v.push((format!("tsm[{i}].normal"), &l.normal));
-            v.push((format!("tsm[{i}].flux"), &l.flux));
+            if let Some(f) = &l.flux {
+                v.push((format!("tsm[{i}].flux"), f));
+            }
         }
         v
     }
 }
 
 impl LightView {
-    fn new(ctx: &Arc<Context>, light_index: usize, size: u32, hierarchy: bool, matrix: glam::Mat4) -> VkResult<Self> {
+    /// The flux map, which every technique but texture-space diffusion's translucency asks for.
+    pub fn flux(&self) -> &Image {
+        self.flux.as_ref().expect("light-view maps made with Contents::Flux or FluxHierarchy")
+    }
+
+    fn new(
+        ctx: &Arc<Context>,
+        light_index: usize,
+        size: u32,
+        contents: Contents,
+        matrix: glam::Mat4,
+    ) -> VkResult<Self> {
+        let hierarchy = contents == Contents::FluxHierarchy;
         use raw::ImageUsageFlags as U;
         if hierarchy && size >> (TSM_LEVELS - 1) == 0 {
             return Err(VkError::Other(format!(
@@ -206,7 +233,7 @@ impl LightView {
             position: img(POSITION_FORMAT, "position")?,
             uv_object: img(UV_FORMAT, "uv_object")?,
             normal: img(NORMAL_FORMAT, "normal")?,
-            flux: img(FLUX_FORMAT, "flux")?,
+            flux: if contents == Contents::Geometry { None } else { Some(img(FLUX_FORMAT, "flux")?) },
             depth: Image::new(
                 ctx,
                 ImageDesc::new_2d(size, size, passes::DEPTH_FORMAT, U::DEPTH_STENCIL_ATTACHMENT),

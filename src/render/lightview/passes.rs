@@ -37,17 +37,26 @@ pub struct LightViewPipelines {
 }
 
 impl LightViewPipelines {
-    pub fn new(ctx: &Arc<Context>) -> VkResult<Self> {
-        let (stride, attrs) = vertex_attributes();
+    /// `flux`: the capture also shades the entering flux (else it writes the geometry only).
+    pub fn new(ctx: &Arc<Context>, flux: bool) -> VkResult<Self> {
+        let (stride, mut attrs) = vertex_attributes();
+        if !flux {
+            // Position, normal and UV: the geometry-only capture reads no tangent.
+            attrs.retain(|a| a.location <= 2);
+        }
+        let mut color_formats = vec![POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT];
+        if flux {
+            color_formats.push(FLUX_FORMAT);
+        }
         let capture = Pipeline::graphics(
             ctx,
             &GraphicsDesc {
-                name: "tsm.pipeline",
-                vertex_spv: shaders::TSM_CAPTURE_VERT,
-                fragment_spv: Some(shaders::TSM_CAPTURE_FRAG),
+                name: if flux { "tsm.pipeline" } else { "tsm_geometry.pipeline" },
+                vertex_spv: if flux { shaders::TSM_CAPTURE_VERT } else { shaders::TSM_CAPTURE_GEOMETRY_VERT },
+                fragment_spv: Some(if flux { shaders::TSM_CAPTURE_FRAG } else { shaders::TSM_CAPTURE_GEOMETRY_FRAG }),
                 vertex_stride: stride,
                 attributes: attrs,
-                color_formats: vec![POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT, FLUX_FORMAT],
+                color_formats,
                 depth_format: Some(DEPTH_FORMAT),
                 cull: raw::CullModeFlags::NONE,
                 depth_test: true,
@@ -84,7 +93,7 @@ impl Pass for CapturePass<'_> {
     fn accesses<'a>(&'a self, io: &CaptureIo<'a>) -> Vec<Access<'a>> {
         let v = self.view;
         let mut a = io.shading.accesses(Stages::GRAPHICS);
-        for i in [&v.position, &v.uv_object, &v.normal, &v.flux] {
+        for i in [&v.position, &v.uv_object, &v.normal].into_iter().chain(&v.flux) {
             a.push(Access::write(i, Usage::ColorAttachment));
         }
         a.push(Access::write(&v.depth, Usage::DepthAttachment));
@@ -94,10 +103,9 @@ impl Pass for CapturePass<'_> {
     fn record(&self, rec: &mut Recorder, io: &CaptureIo) -> VkResult<()> {
         let v = self.view;
         let clear = Some([0.0; 4]);
-        rec.begin_rendering(
-            &[(&v.position, clear), (&v.uv_object, clear), (&v.normal, clear), (&v.flux, clear)],
-            Some((&v.depth, Some(1.0))),
-        );
+        let mut targets = vec![(&v.position, clear), (&v.uv_object, clear), (&v.normal, clear)];
+        targets.extend(v.flux.iter().map(|f| (f, clear)));
+        rec.begin_rendering(&targets, Some((&v.depth, Some(1.0))));
         let p = &self.pipelines.capture;
         rec.bind_pipeline(p);
         let s = io.shading.scene;
@@ -134,7 +142,7 @@ impl Pass for MipPass<'_> {
     fn accesses<'a>(&'a self, _: &&'a Sampler) -> Vec<Access<'a>> {
         let (af, ap) = self.view.atlas.as_ref().expect("hierarchy");
         vec![
-            Access::read(&self.view.flux, Usage::SAMPLED_COMPUTE),
+            Access::read(self.view.flux(), Usage::SAMPLED_COMPUTE),
             Access::read(&self.view.position, Usage::SAMPLED_COMPUTE),
             Access::modify(af, Usage::STORAGE_WRITE_COMPUTE),
             Access::modify(ap, Usage::STORAGE_WRITE_COMPUTE),
@@ -149,7 +157,7 @@ impl Pass for MipPass<'_> {
         rec.push_descriptors(
             p,
             &[
-                Bind::new("tsm_flux", Descriptor::Sampled(&v.flux, sampler)),
+                Bind::new("tsm_flux", Descriptor::Sampled(v.flux(), sampler)),
                 Bind::new("tsm_position", Descriptor::Sampled(&v.position, sampler)),
                 Bind::new("atlas_flux", Descriptor::StorageImage(af)),
                 Bind::new("atlas_position", Descriptor::StorageImage(ap)),

@@ -30,7 +30,7 @@ use glam::Mat4;
 use super::gpu_scene::GpuMaterial;
 use super::gpu_types::{FrameUniforms, TsdUniforms, MAX_GAUSSIANS};
 use super::graph::Access;
-use super::lightview::LightViewMaps;
+use super::lightview::{Contents, LightViewMaps};
 use super::passes::output::host_reads;
 use super::passes::surface::{camera_pipeline, DEPTH_FORMAT};
 use super::shading::{Samplers, ShadingInputs};
@@ -176,7 +176,7 @@ impl SplatTechnique {
             setup.scene,
             setup.gpu,
             draws,
-            false,
+            Contents::Flux,
             Some(resolution.unwrap_or(default_res)),
         )?;
         let materials = Buffer::with_data(

@@ -32,7 +32,7 @@ use glam::Mat4;
 use super::gpu_scene::GpuMaterial;
 use super::gpu_types::{FrameUniforms, SurfacePush, MAX_GAUSSIANS};
 use super::graph::Access;
-use super::lightview::LightViewMaps;
+use super::lightview::{Contents, LightViewMaps};
 use super::passes::surface::camera_pipeline;
 use super::shading::{Samplers, ShadingInputs};
 use super::subsurface::{subsurface_objects, Subsurface, SubsurfaceSettings};
@@ -153,7 +153,15 @@ impl TsdTechnique {
             }))
         };
         let translucency = if translucency {
-            Some(LightViewMaps::new(setup.ctx, setup.upload, setup.scene, setup.gpu, draws, false, o.tsm.resolution)?)
+            Some(LightViewMaps::new(
+                setup.ctx,
+                setup.upload,
+                setup.scene,
+                setup.gpu,
+                draws,
+                Contents::Geometry,
+                o.tsm.resolution,
+            )?)
         } else {
             None
         };

@@ -7,7 +7,7 @@ use glam::Mat4;
 use super::gpu_scene::GpuMaterial;
 use super::gpu_types::FrameUniforms;
 use super::graph::Access;
-use super::lightview::LightViewMaps;
+use super::lightview::{Contents, LightViewMaps};
 use super::passes::surface::camera_pipeline;
 use super::shading::{Samplers, ShadingInputs};
 use super::subsurface::{subsurface_objects, Subsurface, SubsurfaceSettings};
@@ -49,7 +49,7 @@ impl TsmTechnique {
             setup.scene,
             setup.gpu,
             draws,
-            true,
+            Contents::FluxHierarchy,
             setup.options.tsm.resolution,
         )?;
         let gather = camera_pipeline(setup.ctx, "tsm_final.pipeline", shaders::TSM_GATHER_FRAG)?;
@@ -105,7 +105,7 @@ impl SubsurfaceTechnique for TsmTechnique {
         let mut v: Vec<Access> =
             self.objects.iter().map(|s| Access::read(&s.uniforms, Usage::Uniform(Stages::FRAGMENT))).collect();
         v.extend(self.maps.fragment_reads(&[
-            &|l| Some(&l.flux),
+            &|l| l.flux.as_ref(),
             &|l| Some(&l.position),
             &|l| l.atlas.as_ref().map(|a| &a.0),
             &|l| l.atlas.as_ref().map(|a| &a.1),
@@ -124,7 +124,7 @@ impl SubsurfaceTechnique for TsmTechnique {
         let n = &samplers.nearest;
         let binds = vec![
             Bind::new("SssBlock", Descriptor::Uniform(&sss.uniforms)),
-            self.maps.bind("tsm_flux0", n, |l| Some(&l.flux)),
+            self.maps.bind("tsm_flux0", n, |l| l.flux.as_ref()),
             self.maps.bind("tsm_pos0", n, |l| Some(&l.position)),
             self.maps.bind("tsm_flux_atlas", n, |l| l.atlas.as_ref().map(|a| &a.0)),
             self.maps.bind("tsm_pos_atlas", n, |l| l.atlas.as_ref().map(|a| &a.1)),

@@ -1,0 +1,2 @@
+// variant-of: capture.vert GEOMETRY
+// The translucent shadow map's geometry-only capture (capture_geometry.frag).
