@@ -1,4 +1,5 @@
 #version 450
+#extension GL_EXT_control_flow_attributes : require
 // Surface shading from the camera. Baseline (no subsurface scattering): Lambert diffuse with the
 // material's total diffuse reflectance (or albedo texture). With TSD defined, the diffuse term
 // is the weighted sum of the blurred irradiance levels instead (d'Eon et al. 2007; the
@@ -165,14 +166,18 @@ vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_t
     vec2 best_uv;
     float best_graze;
     vec3 result = vec3(0.0);
-    if (!tsm_back_point(world, n_front, pc.extra.y, best_d, best_uv, best_graze)) {
+    int k = int(tsd.params.x);
+    float v_max = 0.0;
+    for (int i = 0; i < k; i++) {
+        v_max = max(v_max, tsd.weights[i].a);
+    }
+    if (!tsm_back_point(world, n_front, pc.extra.y, sqrt(v_max), best_d, best_uv, best_graze)) {
         return result;
     }
     float uv_mm = length((best_uv - t_front) * tsd.params.z) * mm_per_texel;
     // The weights are fitted from tsd.params.w up (thinner, the slab model is not valid): do not
     // extrapolate below it.
     best_d = max(best_d, tsd.params.w);
-    int k = int(tsd.params.x);
     // Where the back point is also near along the surface (around a thin rim, UV-connected),
     // the blurred level at the front already carries the light that entered beyond uv_mm, the
     // tail w_i Q(uv_mm / sigma_i) (blur_beyond; the kernel's value there, w_i G(v_i, uv_mm),
@@ -180,7 +185,12 @@ vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_t
     // what the shorter path through the part gives beyond that. uv_mm is at least the
     // through distance there (a geodesic is no shorter than the chord); across a UV seam it is
     // large and the term is the whole transmission.
-    for (int i = 0; i < k; i++) {
+    // Unrolled: every level is indexed by a constant, which lavapipe's samplers need to be fast
+    // (a tenth of the surface pass on skin.toml).
+    [[unroll]] for (int i = 0; i < MAX_GAUSSIANS; i++) {
+        if (i >= k) {
+            break;
+        }
         float v = tsd.weights[i].a;
         vec3 through = tsd.transmit[i].rgb * exp(-best_d * best_d / (2.0 * v));
         vec3 along = tsd.weights[i].rgb * blur_beyond(uv_mm, sqrt(v));

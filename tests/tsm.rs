@@ -424,3 +424,25 @@ fn phi(x: f32) -> f32 {
     let erf = 1.0 - poly * (-z * z).exp();
     (0.5 * (1.0 + if x >= 0.0 { erf } else { -erf })) as f32
 }
+
+/// The translucency term skips its light-view filter where the centre tap's thickness bounds
+/// the light through below 0.1 % of what entered the back (glsl/common/tsm_back.glsl,
+/// TSM_OPAQUE_SIGMAS). The bound, in closed form: with u = (m_c - 2 mm) / sigma_max, the term is
+/// at most max over g in (0, 1] of S(g) exp(-(u g)^2 / 2), S the graze smoothstep(0.05, 0.3, g)
+/// (g = |n_back . l|, d >= m g). Checks that the shader's constant keeps it under 1e-3, and is
+/// not far past where it does (a cut much later would skip little).
+#[test]
+fn the_opaque_cut_of_the_translucency_filter_keeps_its_bound() {
+    let src = std::fs::read_to_string("glsl/common/tsm_back.glsl").unwrap();
+    let line = src.lines().find(|l| l.starts_with("const float TSM_OPAQUE_SIGMAS")).expect("constant");
+    let u: f64 = line.split('=').nth(1).unwrap().trim().trim_end_matches(';').parse().unwrap();
+    let smooth = |g: f64| {
+        let x = ((g - 0.05) / 0.25).clamp(0.0, 1.0);
+        x * x * (3.0 - 2.0 * x)
+    };
+    let bound = |u: f64| {
+        (1..=20000).map(|i| i as f64 / 20000.0).map(|g| smooth(g) * (-(u * g).powi(2) / 2.0).exp()).fold(0.0, f64::max)
+    };
+    assert!(bound(u) <= 1e-3, "at {u} sigma the term may reach {:.2e} of the back's light", bound(u));
+    assert!(bound(0.9 * u) > 1e-3, "the cut at {u} sigma could be 10 % earlier");
+}

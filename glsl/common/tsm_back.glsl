@@ -10,7 +10,16 @@
 // and the weight that lets the light through. False where no light does.
 // The thickness is filtered over 5x5 taps two TSM texels apart on `object`, so map texels and
 // depth quantisation do not show.
-bool tsm_back_point(vec3 world, vec3 n_front, uint object, out float best_d, out vec2 best_uv, out float best_graze) {
+// `sigma_max`: the widest Gaussian's standard deviation (mm; 0: no bound). Where the centre
+// tap's thickness m_c bounds the light through below 0.1 % of the light that entered the back,
+// the filter is skipped: the taps lie within 2 mm of the centre's depth, so the filtered
+// thickness m >= m_c - 2; d >= m |n_back . l|; and the weight is at most S(|n_back . l|), S the
+// graze smoothstep below. So the term is at most max_g S(g) exp(-((m_c - 2) g)^2 / 2 sigma^2)
+// times sum_i t_i blur_i, which is under 1e-3 from (m_c - 2) / sigma = 34.5 on (tests/tsm.rs
+// checks the constant).
+const float TSM_OPAQUE_SIGMAS = 35.0;
+bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out float best_d, out vec2 best_uv,
+                    out float best_graze) {
     best_d = 1e30;
     best_uv = vec2(0.0);
     best_graze = 0.0;
@@ -34,8 +43,16 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, out float best_d, out
         }
         ivec2 size = textureSize(tsm_position[i], 0);
         ivec2 c = ivec2(uv_l * vec2(size));
+        // The centre tap must be this object (below, centre_ok): without it, no filtering.
+        vec4 centre_uo = texelFetch(tsm_uv_object[i], clamp(c, ivec2(0), size - 1), 0);
+        if (centre_uo.w < 0.5 || uint(centre_uo.z + 0.5) != object) {
+            continue;
+        }
+        vec2 centre_uv = centre_uo.xy;
         float centre_dist = texelFetch(tsm_position[i], clamp(c, ivec2(0), size - 1), 0).w;
-        vec2 centre_uv = texelFetch(tsm_uv_object[i], clamp(c, ivec2(0), size - 1), 0).xy;
+        if (sigma_max > 0.0 && light_distance(i, world) - centre_dist - 2.0 > TSM_OPAQUE_SIGMAS * sigma_max) {
+            continue;
+        }
         float sum = 0.0;
         float wsum = 0.0;
         vec3 nb = vec3(0.0);

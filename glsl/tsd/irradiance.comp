@@ -100,7 +100,8 @@ void main() {
     vec2 uv_back;
     float graze;
     // The same back point as the reference path's per-pixel term (tsm_back.glsl), at this texel.
-    if (!tsm_back_point(world, s.n, pc.extra.y, d, uv_back, graze)) {
+    // (No thickness bound: this pass has no Gaussians; the term is summed in final.comp.)
+    if (!tsm_back_point(world, s.n, pc.extra.y, 0.0, d, uv_back, graze)) {
         d = NO_BACK_MM;
     }
     irradiance.a = 1.0 + d;
