@@ -426,14 +426,14 @@ fn phi(x: f32) -> f32 {
 }
 
 /// The translucency term skips its light-view filter where the centre tap's thickness bounds
-/// the light through below 0.1 % of what entered the back (glsl/common/tsm_back.glsl,
-/// TSM_OPAQUE_SIGMAS). The bound, in closed form: with u = (m_c - 2 mm) / sigma_max, the term is
+/// the light through below 0.1 % of what entered the back (glsl/common/tsm.glsl,
+/// TSM_OPAQUE_SIGMAS), and the culling marks no back point there. The bound, in closed form: with u = (m_c - 2 mm) / sigma_max, the term is
 /// at most max over g in (0, 1] of S(g) exp(-(u g)^2 / 2), S the graze smoothstep(0.05, 0.3, g)
 /// (g = |n_back . l|, d >= m g). Checks that the shader's constant keeps it under 1e-3, and is
 /// not far past where it does (a cut much later would skip little).
 #[test]
 fn the_opaque_cut_of_the_translucency_filter_keeps_its_bound() {
-    let src = std::fs::read_to_string("glsl/common/tsm_back.glsl").unwrap();
+    let src = std::fs::read_to_string("glsl/common/tsm.glsl").unwrap();
     let line = src.lines().find(|l| l.starts_with("const float TSM_OPAQUE_SIGMAS")).expect("constant");
     let u: f64 = line.split('=').nth(1).unwrap().trim().trim_end_matches(';').parse().unwrap();
     let smooth = |g: f64| {

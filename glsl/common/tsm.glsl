@@ -20,4 +20,13 @@ bool tsm_project(int i, vec3 p, out vec2 uv) {
     return all(greaterThanEqual(uv, vec2(0.0))) && all(lessThanEqual(uv, vec2(1.0))) && ndc.z >= 0.0 && ndc.z <= 1.0;
 }
 
+// Where the centre tap's thickness m_c bounds the light through a part below 0.1 % of the light
+// that entered its back, the translucency term (tsm_back.glsl) skips its filter and the culling
+// (tsd/cull_scatter.comp) marks no back point: the filter's taps lie within 2 mm of the centre's
+// depth, so the filtered thickness m >= m_c - 2; d >= m |n_back . l|; and the weight is at most
+// S(|n_back . l|), S the graze smoothstep (tsm_back.glsl). So the term is at most
+// max_g S(g) exp(-((m_c - 2) g)^2 / 2 sigma_max^2) times sum_i t_i blur_i, which is under 1e-3
+// from (m_c - 2) / sigma_max = 34.5 on (tests/tsm.rs checks the constant).
+const float TSM_OPAQUE_SIGMAS = 35.0;
+
 #endif

@@ -11,13 +11,8 @@
 // The thickness is filtered over 5x5 taps two TSM texels apart on `object`, so map texels and
 // depth quantisation do not show.
 // `sigma_max`: the widest Gaussian's standard deviation (mm; 0: no bound). Where the centre
-// tap's thickness m_c bounds the light through below 0.1 % of the light that entered the back,
-// the filter is skipped: the taps lie within 2 mm of the centre's depth, so the filtered
-// thickness m >= m_c - 2; d >= m |n_back . l|; and the weight is at most S(|n_back . l|), S the
-// graze smoothstep below. So the term is at most max_g S(g) exp(-((m_c - 2) g)^2 / 2 sigma^2)
-// times sum_i t_i blur_i, which is under 1e-3 from (m_c - 2) / sigma = 34.5 on (tests/tsm.rs
-// checks the constant).
-const float TSM_OPAQUE_SIGMAS = 35.0;
+// tap's thickness shows no light can come through (tsm.glsl, TSM_OPAQUE_SIGMAS), the filter is
+// skipped.
 bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out float best_d, out vec2 best_uv,
                     out float best_graze) {
     best_d = 1e30;

@@ -11,12 +11,14 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "tsm.glsl"
 layout(set = 0, binding = 3) uniform sampler2D gbuffer_world;
 layout(set = 0, binding = 4) uniform sampler2D tsm_uv_object[MAX_LIGHTS];
+layout(set = 0, binding = 6) uniform sampler2D tsm_position[MAX_LIGHTS];
 #endif
 layout(set = 0, binding = 1) uniform sampler2D gbuffer_map;
 layout(set = 0, binding = 5) uniform sampler2D gbuffer_footprint;
 layout(set = 0, binding = 2, r32ui) uniform writeonly uimage2D cells;
 layout(push_constant) uniform Push {
     uint object;
+    float sigma_max;  // the widest Gaussian (mm)
 } pc;
 
 // The cells under the parallelogram t + a dx + b dy (a, b in [-1, 1]) that the pre-pass pixel
@@ -63,7 +65,11 @@ void main() {
         }
         ivec2 s = textureSize(tsm_uv_object[i], 0);
         vec4 uo = texelFetch(tsm_uv_object[i], clamp(ivec2(uv_l * vec2(s)), ivec2(0), s - 1), 0);
-        if (uo.w > 0.5 && uint(uo.z + 0.5) == pc.object) {
+        // Not where the part is too thick for any light through (the translucency term skips
+        // those too: tsm.glsl, TSM_OPAQUE_SIGMAS).
+        vec2 sz = vec2(s);
+        float m_c = light_distance(i, world) - texelFetch(tsm_position[i], clamp(ivec2(uv_l * sz), ivec2(0), s - 1), 0).w;
+        if (uo.w > 0.5 && uint(uo.z + 0.5) == pc.object && m_c - 2.0 <= TSM_OPAQUE_SIGMAS * pc.sigma_max) {
             mark_footprint(uo.xy, fp.xy, fp.zw);
         }
     }

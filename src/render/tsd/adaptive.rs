@@ -375,7 +375,8 @@ impl AdaptiveMaps {
         self.class.set(c);
         let o = self.sss.object;
         let cul = &self.culling;
-        cul.record(cx, pipelines, o, c, vis, shading, translucency)?;
+        let sigma_max = self.sss.gaussians.iter().map(|g| g.variance).fold(0.0f32, f32::max).sqrt();
+        cul.record(cx, pipelines, o, c, vis, shading, translucency, sigma_max)?;
         let m = &self.classes[c];
         let p = &m.plan;
         let list = |kind| cul.list(c, cul.index(c, kind));

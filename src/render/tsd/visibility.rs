@@ -334,8 +334,18 @@ impl Culling {
         targets: &VisibilityTargets,
         shading: &ShadingInputs,
         translucency: Option<&LightViewMaps>,
+        sigma_max: f32,
     ) -> VkResult<()> {
-        let io = CullIo { culling: self, object, class: c, targets, shading, translucency, samplers: cx.samplers };
+        let io = CullIo {
+            culling: self,
+            object,
+            class: c,
+            targets,
+            shading,
+            translucency,
+            sigma_max,
+            samplers: cx.samplers,
+        };
         use CullStep::*;
         for step in [Reset, Scatter, DistanceX, DistanceY, Lists, Stats] {
             cx.runner.run(cx.rec, &CullPass { pipelines, step, object }, &io)?;
@@ -369,6 +379,8 @@ struct CullIo<'a> {
     targets: &'a VisibilityTargets,
     shading: &'a ShadingInputs<'a>,
     translucency: Option<&'a LightViewMaps>,
+    /// The object's widest Gaussian (mm): back points too deep to show through are not marked.
+    sigma_max: f32,
     samplers: &'a Samplers,
 }
 
@@ -408,9 +420,8 @@ impl Pass for CullPass<'_> {
                 if let Some(t) = io.translucency {
                     v.push(Access::read(io.shading.uniforms, Usage::Uniform(Stages::COMPUTE)));
                     v.push(Access::read(&io.targets.world, Usage::SAMPLED_COMPUTE));
-                    for i in t.slots(|l| Some(&l.uv_object)) {
-                        v.push(Access::read(i, Usage::SAMPLED_COMPUTE));
-                    }
+                    let maps = t.slots(|l| Some(&l.uv_object)).into_iter().chain(t.slots(|l| Some(&l.position)));
+                    v.extend(maps.map(|i| Access::read(i, Usage::SAMPLED_COMPUTE)));
                 }
                 v
             }
@@ -464,10 +475,12 @@ impl Pass for CullPass<'_> {
                     binds.push(Bind::new("frame", Descriptor::Uniform(io.shading.uniforms)));
                     binds.push(Bind::new("gbuffer_world", Descriptor::Sampled(&io.targets.world, nearest)));
                     binds.push(t.bind("tsm_uv_object", nearest, |l| Some(&l.uv_object)));
+                    binds.push(t.bind("tsm_position", nearest, |l| Some(&l.position)));
                 }
                 rec.bind_pipeline(&p.scatter);
                 rec.push_descriptors(&p.scatter, &binds)?;
-                rec.push_constants(&p.scatter, bytemuck::bytes_of(&(io.object as u32)))?;
+                let push: [u32; 2] = [io.object as u32, io.sigma_max.to_bits()];
+                rec.push_constants(&p.scatter, bytemuck::cast_slice(&push))?;
                 let e = io.targets.map.extent();
                 rec.dispatch(e.width.div_ceil(8), e.height.div_ceil(8), 1);
             }
