@@ -64,8 +64,9 @@ pub struct TsdSettings {
     /// texture space (d'Eon et al.: the back point in the irradiance pass, the term summed in
     /// the final pass) instead of per pixel in the surface pass. Off by default: the back point
     /// changes fast along a thin rim, and the map's texels there are coarser than the pixels,
-    /// so on skin-backlit it is 5.2 % relative RMSE from the reference (at the ear's rim),
-    /// over the 2 % the optimisation may cost (`examples/tsd_paths.rs`).
+    /// so on skin-backlit at 1280x720 it is 5.0 % relative RMSE from the reference (at the
+    /// ear's rim; the per-pixel term: 1.5 %), over the 2 % the optimisation may cost
+    /// (`examples/tsd_paths.rs`).
     pub texture_space_translucency: bool,
 }
 
