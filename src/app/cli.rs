@@ -107,7 +107,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "auto|N", default_value = "auto", value_parser = parse_map_resolution)]
     pub map_resolution: MapResolution,
     /// Texture-space diffusion's unoptimised path: every texel lit and blurred at full
-    /// resolution, translucency gathered per pixel (the optimised path is compared with it).
+    /// resolution, the levels summed per pixel (the optimised path is compared with it).
     #[arg(long)]
     pub tsd_reference: bool,
     /// Asset directory for `@assets/` paths (default: $LUCENT_ASSETS, else ./assets).
@@ -163,7 +163,7 @@ pub struct BenchArgs {
     #[arg(long, value_name = "auto|N", default_value = "auto", value_parser = parse_map_resolution)]
     pub map_resolution: MapResolution,
     /// Time texture-space diffusion's unoptimised path (every texel lit and blurred at full
-    /// resolution, translucency gathered per pixel).
+    /// resolution, the levels summed per pixel).
     #[arg(long)]
     pub tsd_reference: bool,
     /// Untimed frames per technique before timing (shader JIT on lavapipe).

@@ -56,9 +56,8 @@ pub struct TsdSettings {
     pub stretch_correction: bool,
     /// Also time a plain copy of one map per object (`tsd.copy[o]`), the bandwidth reference.
     pub reference_copy: bool,
-    /// The unoptimised path: every texel lit and blurred at full resolution, levels summed and
-    /// translucency gathered per pixel (`--tsd-reference`; the optimised path is compared with
-    /// it).
+    /// The unoptimised path: every texel lit and blurred at full resolution, the levels summed
+    /// per pixel (`--tsd-reference`; the optimised path is compared with it).
     pub reference: bool,
     /// On the optimised path with translucency (`tsd+tsm`), evaluate the translucency term in
     /// texture space (d'Eon et al.: the back point in the irradiance pass, the term summed in
