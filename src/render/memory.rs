@@ -160,9 +160,12 @@ pub fn estimate(scene: &Scene, options: &RenderOptions) -> MemoryEstimate {
                 continue;
             }
             let s = if splatting { splat_size } else { options.tsm.resolution.unwrap_or(l.shadow_map_size.min(2048)) };
-            let mut bytes = [POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT, FLUX_FORMAT, DEPTH_FORMAT]
-                .iter()
-                .map(|f| image(s, s, *f))
+            // tsd+tsm's maps hold the geometry only (lightview::Contents::Geometry): no flux.
+            let flux = t != super::Technique::TsdTsm;
+            let mut bytes = [POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT, DEPTH_FORMAT]
+                .into_iter()
+                .chain(flux.then_some(FLUX_FORMAT))
+                .map(|f| image(s, s, f))
                 .sum::<u64>();
             if hierarchy {
                 bytes += 2 * image(s * 3 / 4, s / 2, MIP_FORMAT);
