@@ -93,7 +93,8 @@ pub struct TsdTechnique {
     /// tsd+tsm on the optimised path: the surface pass adds the translucency term per pixel.
     per_pixel_translucency: bool,
     pipelines: TsdPipelines,
-    /// The surface variant: `tsd_final`, `tsd_tsm_final` (reference) or `tsd_texture_final`.
+    /// The surface variant: `tsd_final`, `tsd_tsm_final` (reference), `tsd_texture_final` or
+    /// `tsd_texture_tsm_final` (optimised, with the per-pixel translucency term).
     surface: Pipeline,
     translucency: Option<LightViewMaps>,
     reference_copy: bool,
