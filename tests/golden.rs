@@ -187,3 +187,42 @@ fn black_image_is_rejected() {
     let r = std::panic::catch_unwind(|| assert_has_content(&black, "black"));
     assert!(r.is_err(), "a black image must not count as content");
 }
+
+/// The optimised texture-space diffusion (culling, per-frame resolution, multiresolution chain,
+/// per-pixel translucency from its levels) against the unoptimised path (`--tsd-reference`), on
+/// the four skin and marble scenes with their own maps: issue 13 allows the optimisation 2 %
+/// relative RMSE on linear radiance. It measures at 1280x720; a quarter of the pixels gives the
+/// same figures within 0.1 points (`examples/tsd_paths.rs --size`: 0.5-1.6 %). Smaller views or
+/// maps are not the setting the bound is for (at 256² with 512² maps the culled chain's coarse
+/// texels give 0.8-2.6 %). With the half-size visibility pre-pass this failed on skin-backlit
+/// (tsd+tsm 2.2 %: black pixels where the camera sees into the open neck through a sliver the
+/// pre-pass missed).
+#[test]
+fn the_optimised_path_stays_within_two_percent_of_the_reference() {
+    use lucent::app::compare::{mask, metrics, Linear};
+    let ctx = validated_context();
+    let log = ctx.validation_log();
+    let mut report = Vec::new();
+    for path in ["scenes/skin.toml", "scenes/skin-backlit.toml", "scenes/marble.toml", "scenes/marble-backlit.toml"] {
+        let scene = asset_scene(path);
+        for technique in [Technique::Tsd, Technique::TsdTsm] {
+            let run = |reference: bool| {
+                let mut o = RenderOptions::for_scene(&scene);
+                (o.width, o.height, o.technique) = (640, 360, technique);
+                o.tsd.reference = reference;
+                let img = lucent::render::Renderer::new(&ctx, &scene, o).unwrap().render().unwrap();
+                Linear { width: img.width, height: img.height, rgba: img.hdr_rgba32f }
+            };
+            let (optimised, reference) = (run(false), run(true));
+            let e = metrics(&optimised, &reference, None, &mask(&reference)).rel_rmse;
+            report.push((format!("{path} {technique:?}: {:.2} %", 100.0 * e), e));
+        }
+    }
+    let lines: Vec<&str> = report.iter().map(|(l, _)| l.as_str()).collect();
+    eprintln!("{}", lines.join("\n"));
+    for (line, e) in &report {
+        assert!(*e < 0.02, "optimised against the reference path, over 2 %: {line}");
+    }
+    drop(ctx);
+    assert!(log.messages().is_empty(), "{}", log.messages().join("\n"));
+}

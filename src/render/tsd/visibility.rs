@@ -4,7 +4,8 @@
 //! 1. `tsd.visibility`: every object drawn from the camera at 1/[`VIS_FACTOR`] of the camera's
 //!    size with its depth test, writing each pixel's map coordinate and object (and world
 //!    position): the surface points it holds are exactly those in the frustum, facing the camera
-//!    and not occluded. Pixels VIS_FACTOR apart are much closer than a culling cell.
+//!    and not occluded. At the camera's own size (VIS_FACTOR 1) they are exactly the points
+//!    the surface pass shades.
 //! 2. Per object (`tsd.cull[o].*`): clear its visibility grid (cells of
 //!    [`plan::CELL_TEXELS`]² texels of its largest map) and the dispatch arguments; mark the
 //!    cells of its seen pixels, and with translucency the cells of their back points (the
@@ -27,8 +28,12 @@ use crate::vk::{
     raw, Bind, Buffer, Context, Descriptor, Frame, Image, ImageDesc, MemoryLocation, Recorder, Stages, Usage, VkResult,
 };
 
-/// The visibility pre-pass renders at 1/VIS_FACTOR of the camera passes' size per axis.
-pub const VIS_FACTOR: u32 = 2;
+/// The visibility pre-pass renders at 1/VIS_FACTOR of the camera passes' size per axis. At 2
+/// it missed slivers a pixel wide (skin-backlit: the inside of the open neck seen past its
+/// rim), whose texels then stayed unlit and rendered black: tsd+tsm 2.2 % from the reference at
+/// 640x360. At 1 the pre-pass costs 16 ms instead of 7 at 1280x720, and marks fewer cells (its
+/// footprints are smaller): the tsd frame was no slower.
+pub const VIS_FACTOR: u32 = 1;
 pub const MAP_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 pub const WORLD_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 pub const FOOTPRINT_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
