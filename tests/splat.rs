@@ -445,13 +445,12 @@ fn a_coarse_cluster_threshold_draws_far_fewer_splats() {
 
 /// Splats whose reach lies outside the view add to no pixel, so the cut drops them: on the marble
 /// bust's face (192 x 256; most of the bust is off screen) both techniques render the same image
-/// with and without the culling, to float rounding of the additive blending's order, and draw
-/// under 0.6 of the splats (measured: 0.50 flat, 0.48 hierarchical). The cut emits splats
-/// through atomic counters, so their order, and with it the fp32 sum's rounding (up to about
-/// 2^-24 of the pixel's value per splat over it, hundreds of splats here), may change between
-/// runs: each pixel may differ by 1e-3 of its value plus the mean radiance. Here the images are
-/// bit-identical (five runs); one CI run differed by 6.6e-4 of the mean, over the 1e-4 of the
-/// mean this test allowed before. Culling at a fifth of the reach leaves edges of 10 %.
+/// with and without the culling, and draw under 0.6 of the splats (measured: 0.50 flat, 0.48
+/// hierarchical). "The same" is to one unit in the last place of the half-float HDR target
+/// (2^-10 of the value): the cut emits splats through atomic counters, so under load their
+/// order changes, and the fp32 sum's rounding can tip the final rounding to half float (measured
+/// under load: 4 of 196,608 values of flat splatting, each by one such unit). Culling at a fifth
+/// of the reach leaves edges of 10 %.
 #[test]
 fn splats_out_of_view_are_not_drawn_and_change_nothing() {
     let scene = marble_face();
@@ -462,13 +461,12 @@ fn splats_out_of_view_are_not_drawn_and_change_nothing() {
         let (all, all_n) = run(false);
         let (culled, culled_n) = run(true);
         let mean = all.chunks(4).map(|p| (p[0] + p[1] + p[2]) as f64).sum::<f64>() / (all.len() / 4 * 3) as f64;
-        let worst =
-            all.iter().zip(&culled).map(|(a, b)| (a - b).abs() as f64 / (a.abs() as f64 + mean)).fold(0.0, f64::max);
-        eprintln!(
-            "{technique:?}: {culled_n} of {all_n} splats in view, largest difference {worst:.2e} of the pixel plus the mean"
-        );
+        // In half-float units in the last place: 2^-10 of the value (2^-24 below the normal range).
+        let ulp = |v: f32| (v.abs() as f64 * 2f64.powi(-10)).max(2f64.powi(-24));
+        let worst = all.iter().zip(&culled).map(|(a, b)| (a - b).abs() as f64 / ulp(a.max(*b))).fold(0.0, f64::max);
+        eprintln!("{technique:?}: {culled_n} of {all_n} splats in view, largest difference {worst:.2} half-float ulps");
         assert!(mean > 0.01, "{technique:?}: the face is dark (mean {mean})");
-        assert!(worst < 1e-3, "{technique:?}: culling changes a pixel by {worst:.2e} of its value plus the mean");
+        assert!(worst <= 1.0, "{technique:?}: culling changes a value by {worst:.2} half-float ulps");
         assert!(culled_n < 0.6 * all_n, "{technique:?}: {culled_n} of {all_n} splats drawn with culling");
     }
     drop(ctx);
