@@ -64,12 +64,15 @@ void main() {
             continue;
         }
         ivec2 s = textureSize(tsm_uv_object[i], 0);
-        vec4 uo = texelFetch(tsm_uv_object[i], clamp(ivec2(uv_l * vec2(s)), ivec2(0), s - 1), 0);
+        ivec2 c = clamp(ivec2(uv_l * vec2(s)), ivec2(0), s - 1);
+        vec4 uo = texelFetch(tsm_uv_object[i], c, 0);
+        if (uo.w < 0.5 || uint(uo.z + 0.5) != pc.object) {
+            continue;
+        }
         // Not where the part is too thick for any light through (the translucency term skips
         // those too: tsm.glsl, TSM_OPAQUE_SIGMAS).
-        vec2 sz = vec2(s);
-        float m_c = light_distance(i, world) - texelFetch(tsm_position[i], clamp(ivec2(uv_l * sz), ivec2(0), s - 1), 0).w;
-        if (uo.w > 0.5 && uint(uo.z + 0.5) == pc.object && m_c - 2.0 <= TSM_OPAQUE_SIGMAS * pc.sigma_max) {
+        float m_c = light_distance(i, world) - texelFetch(tsm_position[i], c, 0).w;
+        if (m_c - 2.0 <= TSM_OPAQUE_SIGMAS * pc.sigma_max) {
             mark_footprint(uo.xy, fp.xy, fp.zw);
         }
     }

@@ -9,9 +9,9 @@
 // TSM (final_tsm.comp): plus the light through thin parts (d'Eon et al. 2007, in texture
 // space): sum_i t_i exp(-d^2 / 2 v_i) blur_i(uv_back), with d the thickness from the irradiance
 // pass (irradiance.comp) filtered over the 3x3 texels with a back point, and uv_back and the
-// weight that lets light through from that pass, each level less w_i exp(-uv_mm^2 / 2 v_i), what
-// the blurred level already carries where the back point is near in UV space, as the reference
-// does per pixel (glsl/surface.frag transmitted_exitance).
+// weight that lets light through from that pass, each level less w_i Q(uv_mm / sigma_i), what
+// the blurred level already carries where the back point is near in UV space (blur_beyond in
+// tsd.glsl), as the reference does per pixel (glsl/surface.frag transmitted_exitance).
 // Every level is indexed by a constant (the STEP macros), which the samplers need to be fast.
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "tsd.glsl"
