@@ -153,15 +153,15 @@ pub fn estimate(scene: &Scene, options: &RenderOptions) -> MemoryEstimate {
         .resolution
         .or(options.tsm.resolution)
         .unwrap_or_else(|| scene.lights.iter().map(|l| l.shadow_map_size.min(512)).max().unwrap_or(512));
-    if t.uses_tsm() && !sss.is_empty() {
-        let hierarchy = t == super::Technique::Tsm;
+    if let (Some(contents), false) = (t.light_view_contents(), sss.is_empty()) {
+        use super::lightview::Contents;
+        let hierarchy = contents == Contents::FluxHierarchy;
         for (i, l) in scene.lights.iter().enumerate().take(MAX_LIGHTS) {
             if !l.cast_shadows || matches!(l.kind, LightKind::Point { .. }) {
                 continue;
             }
             let s = if splatting { splat_size } else { options.tsm.resolution.unwrap_or(l.shadow_map_size.min(2048)) };
-            // tsd+tsm's maps hold the geometry only (lightview::Contents::Geometry): no flux.
-            let flux = t != super::Technique::TsdTsm;
+            let flux = contents != Contents::Geometry;
             let mut bytes = [POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT, DEPTH_FORMAT]
                 .into_iter()
                 .chain(flux.then_some(FLUX_FORMAT))

@@ -79,9 +79,16 @@ impl Technique {
     pub fn uses_tsd(self) -> bool {
         matches!(self, Technique::Tsd | Technique::TsdTsm)
     }
-    /// Whether the technique uses light-view (translucent shadow) maps.
-    pub fn uses_tsm(self) -> bool {
-        matches!(self, Technique::TsdTsm | Technique::Tsm | Technique::Splat | Technique::SplatHier)
+    /// What the technique's light-view (translucent shadow) maps hold, `None` without them: the
+    /// one place the techniques (which make the maps) and the memory estimate read it from.
+    pub fn light_view_contents(self) -> Option<lightview::Contents> {
+        use lightview::Contents;
+        match self {
+            Technique::Baseline | Technique::Tsd => None,
+            Technique::TsdTsm => Some(Contents::Geometry),
+            Technique::Tsm => Some(Contents::FluxHierarchy),
+            Technique::Splat | Technique::SplatHier => Some(Contents::Flux),
+        }
     }
     /// The name as the command line spells it.
     pub fn name(self) -> &'static str {

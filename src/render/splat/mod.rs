@@ -30,12 +30,13 @@ use glam::Mat4;
 use super::gpu_scene::GpuMaterial;
 use super::gpu_types::{FrameUniforms, TsdUniforms, MAX_GAUSSIANS};
 use super::graph::Access;
-use super::lightview::{Contents, LightViewMaps};
+use super::lightview::LightViewMaps;
 use super::passes::output::host_reads;
 use super::passes::surface::{camera_pipeline, DEPTH_FORMAT};
 use super::shading::{Samplers, ShadingInputs};
 use super::subsurface::{subsurface_objects, Subsurface, SubsurfaceSettings};
 use super::technique::{PassContext, Setup, SubsurfaceTechnique, SurfaceDraw, Tunable};
+use super::Technique;
 use crate::scene::Light;
 use crate::vk::{
     raw, shaders, Bind, Buffer, Context, Descriptor, Image, ImageDesc, MemoryLocation, Pipeline, Stages, Usage,
@@ -176,7 +177,7 @@ impl SplatTechnique {
             setup.scene,
             setup.gpu,
             draws,
-            Contents::Flux,
+            Technique::Splat.light_view_contents().expect("splatting has light-view maps"),
             Some(resolution.unwrap_or(default_res)),
         )?;
         let materials = Buffer::with_data(

@@ -115,6 +115,14 @@ pub struct ClassMaps {
     pub foreign_distance: Image,
 }
 
+impl ClassMaps {
+    /// Per Gaussian, its wide level, or the irradiance map for a narrow one (which the final
+    /// pass evaluates as a 3x3 kernel of it, and whose slot the shaders bind regardless).
+    fn levels_or_irradiance(&self) -> Vec<&Image> {
+        self.levels.iter().map(|l| l.as_ref().unwrap_or(&self.dilated)).collect()
+    }
+}
+
 /// The optimised per-object maps.
 pub struct AdaptiveMaps {
     pub sss: Subsurface,
@@ -448,7 +456,7 @@ impl AdaptiveMaps {
         }
         let narrow_mask =
             (0..p.levels.len()).filter(|&k| p.levels[k] == LevelKind::Narrow).fold(0u32, |m, k| m | (1 << k));
-        let levels: Vec<&Image> = m.levels.iter().map(|l| l.as_ref().unwrap_or(&m.dilated)).collect();
+        let levels = m.levels_or_irradiance();
         let fp = FinalPass {
             pipelines,
             object: o,
@@ -475,12 +483,12 @@ impl AdaptiveMaps {
     }
 
     /// Per Gaussian, what the per-pixel translucency term reads at the back point, of the last
-    /// frame's class: the wide levels, and for the narrow ones the irradiance map (their
-    /// transmission, t_i exp(-d^2 / 2 v_i) with d at least the fit's thinnest slab, is
-    /// negligible, and the reference's narrow levels differ from it by under a texel of blur).
+    /// frame's class (`ClassMaps::levels_or_irradiance`): for the narrow Gaussians the
+    /// irradiance map, whose transmission, t_i exp(-d^2 / 2 v_i) with d at least the fit's
+    /// thinnest slab, is negligible; the reference's narrow levels differ from it by under a
+    /// texel of blur.
     pub fn translucency_levels(&self) -> Vec<&Image> {
-        let m = self.current();
-        m.levels.iter().map(|l| l.as_ref().unwrap_or(&m.dilated)).collect()
+        self.current().levels_or_irradiance()
     }
 
     /// Images for tests and debugging, of the last frame's class.

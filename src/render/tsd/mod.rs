@@ -32,11 +32,12 @@ use glam::Mat4;
 use super::gpu_scene::GpuMaterial;
 use super::gpu_types::{FrameUniforms, SurfacePush, MAX_GAUSSIANS};
 use super::graph::Access;
-use super::lightview::{Contents, LightViewMaps};
+use super::lightview::LightViewMaps;
 use super::passes::surface::camera_pipeline;
 use super::shading::{Samplers, ShadingInputs};
 use super::subsurface::{subsurface_objects, Subsurface, SubsurfaceSettings};
 use super::technique::{PassContext, Setup, SubsurfaceTechnique, SurfaceDraw};
+use super::Technique;
 use crate::scene::Light;
 use crate::vk::{shaders, Bind, Context, Descriptor, Image, Pipeline, Sampler, Stages, Usage, VkError, VkResult};
 use adaptive::AdaptiveMaps;
@@ -160,7 +161,7 @@ impl TsdTechnique {
                 setup.scene,
                 setup.gpu,
                 draws,
-                Contents::Geometry,
+                Technique::TsdTsm.light_view_contents().expect("tsd+tsm has light-view maps"),
                 o.tsm.resolution,
             )?)
         } else {

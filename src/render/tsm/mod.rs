@@ -7,11 +7,12 @@ use glam::Mat4;
 use super::gpu_scene::GpuMaterial;
 use super::gpu_types::FrameUniforms;
 use super::graph::Access;
-use super::lightview::{Contents, LightViewMaps};
+use super::lightview::LightViewMaps;
 use super::passes::surface::camera_pipeline;
 use super::shading::{Samplers, ShadingInputs};
 use super::subsurface::{subsurface_objects, Subsurface, SubsurfaceSettings};
 use super::technique::{PassContext, Setup, SubsurfaceTechnique, SurfaceDraw};
+use super::Technique;
 use crate::scene::Light;
 use crate::vk::{shaders, Bind, Descriptor, Image, Pipeline, Stages, Usage, VkResult};
 
@@ -49,7 +50,7 @@ impl TsmTechnique {
             setup.scene,
             setup.gpu,
             draws,
-            Contents::FluxHierarchy,
+            Technique::Tsm.light_view_contents().expect("tsm has light-view maps"),
             setup.options.tsm.resolution,
         )?;
         let gather = camera_pipeline(setup.ctx, "tsm_final.pipeline", shaders::TSM_GATHER_FRAG)?;
