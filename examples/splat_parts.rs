@@ -4,16 +4,9 @@
 //! samples. The issue-11 closing note quotes its output.
 //!
 //! `cargo run --release --example splat_parts -- scenes/marble.toml`
+use lucent::app::compare::rel_rmse;
 use lucent::render::{RenderOptions, Renderer, Technique};
 use lucent::scene::{LoadOptions, Scene};
-
-/// Relative RMSE of `a` against `b` (linear RGBA, both `w` x `h`) over the pixels `b` covers,
-/// as `lucent compare` and the splat sweep measure it.
-fn rel_rmse(a: &[f32], b: &[f32], w: u32, h: u32) -> f64 {
-    use lucent::app::compare::{mask, metrics, Linear};
-    let (a, b) = (Linear { width: w, height: h, rgba: a.to_vec() }, Linear { width: w, height: h, rgba: b.to_vec() });
-    metrics(&a, &b, None, &mask(&b)).rel_rmse
-}
 
 type Tweak = fn(&mut RenderOptions);
 

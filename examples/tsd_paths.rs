@@ -5,16 +5,9 @@
 //!
 //! `cargo run --release --example tsd_paths -- [--size 1280x720] scenes/skin-backlit.toml ...`
 //! (default: each scene's own size).
+use lucent::app::compare::rel_rmse;
 use lucent::render::{RenderOptions, Renderer, Technique};
 use lucent::scene::{LoadOptions, Scene};
-
-/// Relative RMSE of `a` against `b` (linear RGBA, both `w` x `h`) over the pixels `b` covers,
-/// as `lucent compare` and the splat sweep measure it.
-fn rel_rmse(a: &[f32], b: &[f32], w: u32, h: u32) -> f64 {
-    use lucent::app::compare::{mask, metrics, Linear};
-    let (a, b) = (Linear { width: w, height: h, rgba: a.to_vec() }, Linear { width: w, height: h, rgba: b.to_vec() });
-    metrics(&a, &b, None, &mask(&b)).rel_rmse
-}
 
 /// With `LUCENT_DUMP=DIR`: both images (Reinhard-mapped PNG) and their difference (red: the
 /// optimised path brighter, blue: darker; full scale at 10 % of the reference's mean).

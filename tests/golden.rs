@@ -199,7 +199,6 @@ fn black_image_is_rejected() {
 /// pre-pass missed).
 #[test]
 fn the_optimised_path_stays_within_two_percent_of_the_reference() {
-    use lucent::app::compare::{mask, metrics, Linear};
     let ctx = validated_context();
     let log = ctx.validation_log();
     let mut report = Vec::new();
@@ -210,11 +209,10 @@ fn the_optimised_path_stays_within_two_percent_of_the_reference() {
                 let mut o = RenderOptions::for_scene(&scene);
                 (o.width, o.height, o.technique) = (640, 360, technique);
                 o.tsd.reference = reference;
-                let img = lucent::render::Renderer::new(&ctx, &scene, o).unwrap().render().unwrap();
-                Linear { width: img.width, height: img.height, rgba: img.hdr_rgba32f }
+                lucent::render::Renderer::new(&ctx, &scene, o).unwrap().render().unwrap().hdr_rgba32f
             };
             let (optimised, reference) = (run(false), run(true));
-            let e = metrics(&optimised, &reference, None, &mask(&reference)).rel_rmse;
+            let e = lucent::app::compare::rel_rmse(&optimised, &reference, 640, 360);
             report.push((format!("{path} {technique:?}: {:.2} %", 100.0 * e), e));
         }
     }

@@ -78,6 +78,14 @@ pub fn mask(reference: &Linear) -> Vec<bool> {
     (0..(reference.width * reference.height) as usize).map(|i| reference.alpha(i) >= 0.99).collect()
 }
 
+/// Relative RMSE of two linear RGBA images of `width` x `height` (rows of f32, as
+/// `RenderedImage::hdr_rgba32f`) over the pixels `reference` covers: what `compare` reports,
+/// without a noise estimate.
+pub fn rel_rmse(render: &[f32], reference: &[f32], width: u32, height: u32) -> f64 {
+    let (x, r) = (Linear { width, height, rgba: render.to_vec() }, Linear { width, height, rgba: reference.to_vec() });
+    metrics(&x, &r, None, &mask(&r)).rel_rmse
+}
+
 /// Compares `render` with `reference` on `mask`; `noise` holds the reference's per-pixel standard
 /// error (RGB).
 pub fn metrics(render: &Linear, reference: &Linear, noise: Option<&Linear>, mask: &[bool]) -> Metrics {
