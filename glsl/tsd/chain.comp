@@ -3,8 +3,8 @@
 // a culled list: the input (the irradiance map or the previous level) blurred along `direction`
 // and decimated along it to the output's resolution (1x, 2x, 4x ...; the other axis keeps the
 // input's). The Gaussian is sampled at the input's texel centres, at the output texel's exact
-// position, so the kernel is also the anti-aliasing filter of the decimation; two neighbouring
-// taps share one bilinear fetch. Where the blur is below 0.6 input texels and nothing is
+// position, so the kernel is also the anti-aliasing filter of the decimation. Each tap is one
+// unfiltered fetch (on lavapipe a bilinear fetch costs more than the two it would merge). Where the blur is below 0.6 input texels and nothing is
 // decimated, three taps [a, 1 - 2a, a] with a = sigma^2 / 2 give the exact variance.
 //
 // Variance: the output's samples must have v_out minus what their resolution adds when the final
@@ -55,31 +55,36 @@ void main() {
     int n_out = along_x ? size.x : size.y;
     int n_in = along_x ? in_size.x : in_size.y;
     int q = along_x ? p.x : p.y;
-    // The other axis: the input's texel centre (not decimated along it).
-    float other = along_x ? t.y : t.x;
     // The output texel's centre in input texel indices (centre of texel j at j).
     float xc = (float(q) + 0.5) * float(n_in) / float(n_out) - 0.5;
     vec4 sum = vec4(0.0);
     float wsum = 0.0;
-    #define FETCH(pos) texture(src, along_x ? vec2(((pos) + 0.5) / float(n_in), other) : vec2(other, ((pos) + 0.5) / float(n_in)))
+    // Taps at the input's texel centres, fetched without filtering (clamped to the edge, as the
+    // sampler's addressing did); the other axis is not decimated, so its index is this texel's.
+    int o = along_x ? p.y : p.x;
+    #define TAP(j) texelFetch(src, along_x ? ivec2(clamp(j, 0, n_in - 1), o) : ivec2(o, clamp(j, 0, n_in - 1)), 0)
     if (n_in == n_out && sigma < 0.6) {
         float a = 0.5 * sigma * sigma;
-        sum = a * (FETCH(xc - 1.0) + FETCH(xc + 1.0)) + (1.0 - 2.0 * a) * FETCH(xc);
+        int c = int(xc + 0.5);
+        sum = a * (TAP(c - 1) + TAP(c + 1)) + (1.0 - 2.0 * a) * TAP(c);
         wsum = 1.0;
     } else {
         float sg = max(sigma, 0.3);
         float radius = min(ceil(3.0 * sg), float(MAX_RADIUS));
-        float j0 = floor(xc - radius);
-        float j1 = ceil(xc + radius);
+        int j0 = int(floor(xc - radius));
+        int j1 = int(ceil(xc + radius));
         float k = -0.5 / (sg * sg);
-        for (float j = j0; j <= j1; j += 2.0) {
-            float wa = exp(k * (j - xc) * (j - xc));
-            float wb = j + 1.0 <= j1 ? exp(k * (j + 1.0 - xc) * (j + 1.0 - xc)) : 0.0;
-            float w = wa + wb;
-            if (w > 1e-20) {
-                sum += w * FETCH(j + wb / w);
-                wsum += w;
-            }
+        // The weights exp(k (j - xc)^2) by recurrence: each is the previous times r, and r
+        // grows by exp(2k) per tap (GPU Gems 3, ch. 40), three exponentials in all.
+        float d0 = float(j0) - xc;
+        float w = exp(k * d0 * d0);
+        float r = exp(k * (2.0 * d0 + 1.0));
+        float g = exp(2.0 * k);
+        for (int j = j0; j <= j1; j++) {
+            sum += w * TAP(j);
+            wsum += w;
+            w *= r;
+            r *= g;
         }
     }
     imageStore(dst, p, sum / max(wsum, 1e-20));
