@@ -4,13 +4,18 @@
 // and decimated along it to the output's resolution (1x, 2x, 4x ...; the other axis keeps the
 // input's). The Gaussian is sampled at the input's texel centres, at the output texel's exact
 // position, so the kernel is also the anti-aliasing filter of the decimation. Each tap is one
-// unfiltered fetch (on lavapipe a bilinear fetch costs more than the two it would merge). Where the blur is below 0.6 input texels and nothing is
-// decimated, three taps [a, 1 - 2a, a] with a = sigma^2 / 2 give the exact variance.
+// unfiltered fetch (on lavapipe a bilinear fetch costs more than the two it would merge).
 //
 // Variance: the output's samples must have v_out minus what their resolution adds when the final
 // pass upsamples them (plan::upsampling_variance), the input's have v_in minus its own; the
 // blur is the difference, per axis and texel with the stretch (mm per texel) of this texel.
-layout(local_size_x = 8, local_size_y = 8) in;
+#extension GL_EXT_control_flow_attributes : require
+// Each invocation computes N neighbouring outputs along the blur axis and fetches each input
+// tap once for all of them: a tile of 8x8 outputs takes 64 / N invocations. On lavapipe most of
+// a pass went to per-invocation work (tile, stretch, the variance) and to taps fetched again by
+// the neighbour.
+const int N = 4;
+layout(local_size_x = 64 / N) in;
 layout(set = 0, binding = 0) uniform sampler2D src;
 layout(set = 0, binding = 1) uniform sampler2D stretch;  // mm per texel at the largest resolution
 layout(set = 0, binding = 2, rgba16f) uniform writeonly image2D dst;
@@ -37,55 +42,91 @@ const int MAX_RADIUS = 16;
 
 void main() {
     uint tile = tiles[pc.tile_offset + gl_WorkGroupID.x];
-    ivec2 p = ivec2(tile & 0xffffu, tile >> 16) * 8 + ivec2(gl_LocalInvocationID.xy);
-    ivec2 size = imageSize(dst);
-    if (p.x >= size.x || p.y >= size.y) {
-        return;
-    }
-    ivec2 in_size = textureSize(src, 0);
-    vec2 t = (vec2(p) + 0.5) / vec2(size);
-    float s = pc.uniform_mm_per_texel > 0.0 ? pc.uniform_mm_per_texel : dot(texture(stretch, t).xy, pc.direction);
-    float h_in = s * pc.in_scale;
-    float h_out = s * pc.out_scale;
-    float h = s * pc.class_scale;
-    float dv = (pc.v_out - upsampling_variance(h_out, h)) - max(pc.v_in - upsampling_variance(h_in, h), 0.0);
-    float sigma = h_in > 1e-8 ? sqrt(max(dv, 0.0)) / h_in : 0.0;
-
     bool along_x = pc.direction.x > 0.5;
+    int i = int(gl_LocalInvocationIndex);
+    // Along x, rows of 8 / N invocations; along y, columns.
+    ivec2 p0 = ivec2(tile & 0xffffu, tile >> 16) * 8 + (along_x ? ivec2(N * (i % (8 / N)), i / (8 / N)) : ivec2(i % 8, N * (i / 8)));
+    ivec2 step = along_x ? ivec2(1, 0) : ivec2(0, 1);
+    ivec2 size = imageSize(dst);
+    ivec2 in_size = textureSize(src, 0);
     int n_out = along_x ? size.x : size.y;
     int n_in = along_x ? in_size.x : in_size.y;
-    int q = along_x ? p.x : p.y;
-    // The output texel's centre in input texel indices (centre of texel j at j).
-    float xc = (float(q) + 0.5) * float(n_in) / float(n_out) - 0.5;
-    vec4 sum = vec4(0.0);
-    float wsum = 0.0;
     // Taps at the input's texel centres, fetched without filtering (clamped to the edge, as the
     // sampler's addressing did); the other axis is not decimated, so its index is this texel's.
-    int o = along_x ? p.y : p.x;
+    int o = along_x ? p0.y : p0.x;
+    if (o >= (along_x ? size.y : size.x)) {
+        return;
+    }
     #define TAP(j) texelFetch(src, along_x ? ivec2(clamp(j, 0, n_in - 1), o) : ivec2(o, clamp(j, 0, n_in - 1)), 0)
-    if (n_in == n_out && sigma < 0.6) {
-        float a = 0.5 * sigma * sigma;
-        int c = int(xc + 0.5);
-        sum = a * (TAP(c - 1) + TAP(c + 1)) + (1.0 - 2.0 * a) * TAP(c);
-        wsum = 1.0;
-    } else {
-        float sg = max(sigma, 0.3);
-        float radius = min(ceil(3.0 * sg), float(MAX_RADIUS));
-        int j0 = int(floor(xc - radius));
-        int j1 = int(ceil(xc + radius));
-        float k = -0.5 / (sg * sg);
-        // The weights exp(k (j - xc)^2) by recurrence: each is the previous times r, and r
-        // grows by exp(2k) per tap (GPU Gems 3, ch. 40), three exponentials in all.
-        float d0 = float(j0) - xc;
-        float w = exp(k * d0 * d0);
-        float r = exp(k * (2.0 * d0 + 1.0));
-        float g = exp(2.0 * k);
-        for (int j = j0; j <= j1; j++) {
-            sum += w * TAP(j);
-            wsum += w;
-            w *= r;
-            r *= g;
+
+    // Per output: its tap range [lo, hi] and weights. A narrow blur (below 0.6 input texels,
+    // nothing decimated) takes three taps [a, 1 - 2a, a] with a = sigma^2 / 2, the exact
+    // variance; a wider one the Gaussian exp(k (j - xc)^2) by recurrence: each weight is the
+    // previous times r, and r grows by g = exp(2k) per tap (GPU Gems 3, ch. 40).
+    int lo[N];
+    int hi[N];
+    int centre[N];
+    float a[N];
+    float w[N];
+    float r[N];
+    float g[N];
+    vec4 sum[N];
+    float wsum[N];
+    int first = 1 << 30;
+    int last = -(1 << 30);
+    [[unroll]] for (int n = 0; n < N; n++) {
+        ivec2 p = p0 + n * step;
+        vec2 t = (vec2(p) + 0.5) / vec2(size);
+        float s = pc.uniform_mm_per_texel > 0.0 ? pc.uniform_mm_per_texel : dot(texture(stretch, t).xy, pc.direction);
+        float h_in = s * pc.in_scale;
+        float h_out = s * pc.out_scale;
+        float h = s * pc.class_scale;
+        float dv = (pc.v_out - upsampling_variance(h_out, h)) - max(pc.v_in - upsampling_variance(h_in, h), 0.0);
+        float sigma = h_in > 1e-8 ? sqrt(max(dv, 0.0)) / h_in : 0.0;
+        int q = along_x ? p.x : p.y;
+        // The output texel's centre in input texel indices (centre of texel j at j).
+        float xc = (float(q) + 0.5) * float(n_in) / float(n_out) - 0.5;
+        sum[n] = vec4(0.0);
+        wsum[n] = 0.0;
+        if (n_in == n_out && sigma < 0.6) {
+            a[n] = 0.5 * sigma * sigma;
+            centre[n] = int(xc + 0.5);
+            lo[n] = centre[n] - 1;
+            hi[n] = centre[n] + 1;
+        } else {
+            float sg = max(sigma, 0.3);
+            float radius = min(ceil(3.0 * sg), float(MAX_RADIUS));
+            lo[n] = int(floor(xc - radius));
+            hi[n] = int(ceil(xc + radius));
+            float k = -0.5 / (sg * sg);
+            float d0 = float(lo[n]) - xc;
+            a[n] = -1.0;
+            centre[n] = 0;
+            w[n] = exp(k * d0 * d0);
+            r[n] = exp(k * (2.0 * d0 + 1.0));
+            g[n] = exp(2.0 * k);
+        }
+        if (q < n_out) {
+            first = min(first, lo[n]);
+            last = max(last, hi[n]);
         }
     }
-    imageStore(dst, p, sum / max(wsum, 1e-20));
+    for (int j = first; j <= last; j++) {
+        vec4 tap = TAP(j);
+        [[unroll]] for (int n = 0; n < N; n++) {
+            if (j >= lo[n] && j <= hi[n]) {
+                float wn = a[n] >= 0.0 ? (j == centre[n] ? 1.0 - 2.0 * a[n] : a[n]) : w[n];
+                sum[n] += wn * tap;
+                wsum[n] += wn;
+                w[n] *= r[n];
+                r[n] *= g[n];
+            }
+        }
+    }
+    [[unroll]] for (int n = 0; n < N; n++) {
+        ivec2 p = p0 + n * step;
+        if (p.x < size.x && p.y < size.y) {
+            imageStore(dst, p, sum[n] / max(wsum[n], 1e-20));
+        }
+    }
 }
