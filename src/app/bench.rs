@@ -3,7 +3,8 @@
 //! One renderer per technique; `warmup` untimed frames first (llvmpipe JIT-compiles a shader
 //! variant at its first draw: 55-125 ms cold, measured on Mesa 22.3.6), then `frames` timed frames. Per pass: median,
 //! min and max GPU time (timestamps). The TSD copy pass (`tsd.copy[o]`, always on here) is the
-//! bandwidth reference: each blur pass is reported as a multiple of it.
+//! bandwidth reference: each blur pass is reported as a multiple of it. It is left out of the
+//! frame total, which is the technique's.
 
 use std::io::IsTerminal as _;
 use std::path::Path;
@@ -172,7 +173,8 @@ pub fn analyse(
             }
         }
     }
-    let frame_gpu = Stats::of(&sum_of(&|_| true));
+    // The copy reference is the bench's own yardstick, not part of the technique's frame.
+    let frame_gpu = Stats::of(&sum_of(&|n| !n.starts_with("tsd.copy[")));
     let mut tsd_objects = Vec::new();
     for p in &passes {
         let Some(o) = copy_object(&p.name) else { continue };
@@ -263,6 +265,9 @@ pub fn format_table(r: &BenchReport, scene: &Scene) -> String {
             );
         }
         row(&mut s, "frame total (sum of passes)", &run.frame_gpu);
+        if !run.tsd_objects.is_empty() {
+            let _ = writeln!(s, "    (less the copy reference tsd.copy[o], which only the bench runs)");
+        }
         row(&mut s, "frame wall-clock (host)", &run.frame_wall);
         if run.gpu_coverage_of_wall < LOW_COVERAGE && r.timing != "host-serialized" {
             let _ = writeln!(
@@ -453,7 +458,7 @@ mod tests {
         };
         let frames = vec![frame(1.0), frame(2.0), frame(1.5)];
         let r = analyse("tsd", &frames, &[10.0, 30.0, 20.0], &scene, Some(256)).unwrap();
-        assert_eq!(r.frame_gpu.median_ms, 30.0);
+        assert_eq!(r.frame_gpu.median_ms, 27.0, "the copy reference is not part of the frame");
         assert_eq!(r.frame_wall.median_ms, 20.0);
         assert_eq!(r.groups.len(), 1);
         assert_eq!(
@@ -463,8 +468,8 @@ mod tests {
         let o = &r.tsd_objects[0];
         assert_eq!((o.object, o.name.as_str(), o.map_resolution), (0, "sphere", 256));
         assert_eq!(o.blurs.iter().map(|b| b.ratio_to_copy).collect::<Vec<_>>(), vec![2.0, 3.0]);
-        assert!((o.chain_share_of_frame - 0.5).abs() < 1e-12);
-        assert!((r.gpu_coverage_of_wall - 1.5).abs() < 1e-12);
+        assert!((o.chain_share_of_frame - 15.0 / 27.0).abs() < 1e-12);
+        assert!((r.gpu_coverage_of_wall - 27.0 / 20.0).abs() < 1e-12);
         let mut odd = frames.clone();
         odd[1].pop();
         assert!(analyse("tsd", &odd, &[1.0; 3], &scene, None).is_err());
