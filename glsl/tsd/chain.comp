@@ -93,6 +93,9 @@ void main() {
             centre[n] = int(xc + 0.5);
             lo[n] = centre[n] - 1;
             hi[n] = centre[n] + 1;
+            w[n] = 0.0;  // unused: the recurrence runs on, harmlessly
+            r[n] = 0.0;
+            g[n] = 0.0;
         } else {
             float sg = max(sigma, 0.3);
             float radius = min(ceil(3.0 * sg), float(MAX_RADIUS));
