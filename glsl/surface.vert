@@ -18,6 +18,8 @@ layout(location = 0) out vec3 out_world;
 layout(location = 1) out vec3 out_normal;
 layout(location = 2) out vec2 out_uv;
 layout(location = 3) out vec4 out_tangent;
+// The surface pass's depth pre-pass runs this shader too: the same depths, to the bit.
+invariant gl_Position;
 
 void main() {
     vec4 world = pc.model * vec4(in_position, 1.0);

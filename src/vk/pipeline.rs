@@ -263,8 +263,14 @@ impl Pipeline {
             .color_formats
             .iter()
             .map(|_| {
-                let b =
-                    vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
+                // Without a fragment shader there is no colour to write (a depth pre-pass in a
+                // pass with colour targets): the targets keep what they hold.
+                let mask = if d.fragment_spv.is_some() {
+                    vk::ColorComponentFlags::RGBA
+                } else {
+                    vk::ColorComponentFlags::empty()
+                };
+                let b = vk::PipelineColorBlendAttachmentState::default().color_write_mask(mask);
                 if d.additive_blend {
                     b.blend_enable(true)
                         .src_color_blend_factor(vk::BlendFactor::ONE)

@@ -1,7 +1,9 @@
 //! Surface pass from the camera. Baseline: Lambert diffuse + GGX specular, shadow-mapped, no
 //! subsurface scattering. Objects of the active technique are drawn with the technique's
 //! variant of `glsl/surface.frag` and its extra bindings (`SubsurfaceTechnique::surface_draw`);
-//! every other object keeps the baseline shading.
+//! every other object keeps the baseline shading. A depth pre-pass (`surface.vert` alone) draws
+//! every object first, so the shading draws run their fragment shaders only for the nearest
+//! surface: meshes are drawn two-sided in file order, and the translucency terms are costly.
 //! Reads: frame uniforms, shadow maps (SampledFragment), material textures, what the technique
 //! declares (`surface_accesses`). Writes: the linear HDR colour target and the depth target.
 
@@ -39,8 +41,33 @@ pub fn camera_pipeline(ctx: &Arc<Context>, name: &str, frag: &[u8]) -> VkResult<
     )
 }
 
+/// `surface.vert` alone, writing the depth target (no colour).
+fn depth_pipeline(ctx: &Arc<Context>) -> VkResult<Pipeline> {
+    let (stride, attrs) = vertex_attributes();
+    Pipeline::graphics(
+        ctx,
+        &GraphicsDesc {
+            name: "surface_depth.pipeline",
+            vertex_spv: shaders::SURFACE_VERT,
+            fragment_spv: None,
+            vertex_stride: stride,
+            attributes: attrs,
+            color_formats: vec![HDR_FORMAT],
+            depth_format: Some(DEPTH_FORMAT),
+            cull: raw::CullModeFlags::NONE,
+            depth_test: true,
+            depth_write: true,
+            depth_bias: None,
+            additive_blend: false,
+        },
+    )
+}
+
 pub struct SurfacePass {
     baseline: Pipeline,
+    /// The depth pre-pass: `surface.vert` alone, so each pixel is shaded once (the mesh is drawn
+    /// two-sided, in no particular order, and a technique's fragment shader can be costly).
+    depth_only: Pipeline,
     pub clear_color: [f32; 4],
 }
 
@@ -55,6 +82,7 @@ impl SurfacePass {
     pub fn new(ctx: &Arc<Context>) -> VkResult<Self> {
         Ok(SurfacePass {
             baseline: camera_pipeline(ctx, "surface.pipeline", shaders::SURFACE_FRAG)?,
+            depth_only: depth_pipeline(ctx)?,
             // Alpha 0: the HDR target's alpha is coverage (1 where an object was drawn).
             clear_color: [0.018, 0.02, 0.026, 0.0],
         })
@@ -81,6 +109,16 @@ impl Pass for SurfacePass {
     fn record(&self, rec: &mut Recorder, io: &SurfaceIo) -> VkResult<()> {
         rec.begin_rendering(&[(io.hdr, Some(self.clear_color))], Some((io.depth, Some(1.0))));
         let s = io.shading.scene;
+        // Depth first; the shading draws then pass the depth test (less or equal) only where
+        // they are the nearest surface.
+        let p = &self.depth_only;
+        rec.bind_pipeline(p);
+        for d in &s.draws {
+            let mat = &s.materials[d.material];
+            rec.push_descriptors(p, &io.shading.material_binds(mat))?;
+            rec.push_constants(p, bytemuck::bytes_of(&mat.push(d.model)))?;
+            s.meshes[d.mesh].draw(rec);
+        }
         for (di, d) in s.draws.iter().enumerate() {
             let m = &s.meshes[d.mesh];
             let mat = &s.materials[d.material];
