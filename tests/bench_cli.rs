@@ -94,10 +94,13 @@ fn bench_both_techniques_writes_consistent_json() {
             let samples = p["samples_ms"].as_array().unwrap();
             assert_eq!(samples.len(), frames, "{t} {name}");
             assert!(samples.iter().all(|s| (lo..=hi).contains(&s.as_f64().unwrap())), "{t} {name}: {samples:?}");
-            sum_lo += lo;
-            sum_hi += hi;
+            // The copy reference is the bench's yardstick, not part of the frame.
+            if !name.starts_with("tsd.copy[") {
+                sum_lo += lo;
+                sum_hi += hi;
+            }
         }
-        // The frame total is the per-frame sum of the passes.
+        // The frame total is the per-frame sum of the technique's passes.
         let (lo, _, hi) = stats(&run["frame_gpu"], &format!("{t} frame_gpu"));
         assert!(
             lo >= sum_lo - 1e-9 && hi <= sum_hi + 1e-9 && lo > 0.0,
