@@ -18,15 +18,19 @@ layout(location = 0) out vec3 out_world;
 layout(location = 1) out vec3 out_normal;
 layout(location = 2) out vec2 out_uv;
 layout(location = 3) out vec4 out_tangent;
-// The surface pass's depth pre-pass runs this shader too: the same depths, to the bit.
-invariant gl_Position;
+// The surface pass's depth pre-pass runs this shader too, and the shading draws must get the
+// same depths to the bit: no contraction into fused multiply-adds that one compilation might
+// choose and the other not. (`invariant gl_Position` would say it directly, but Debian 12's
+// validation layers warn about its decoration on a gl_PerVertex member, and tests fail on
+// warnings.)
 
 void main() {
-    vec4 world = pc.model * vec4(in_position, 1.0);
+    precise vec4 world = pc.model * vec4(in_position, 1.0);
     mat3 nmat = transpose(inverse(mat3(pc.model)));
     out_world = world.xyz;
     out_normal = nmat * in_normal;
     out_uv = in_uv;
     out_tangent = vec4(mat3(pc.model) * in_tangent.xyz, in_tangent.w);
-    gl_Position = frame.view_proj * world;
+    precise vec4 clip = frame.view_proj * world;
+    gl_Position = clip;
 }
