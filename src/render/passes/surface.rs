@@ -21,35 +21,18 @@ pub const DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
 /// A camera-view pipeline with `surface.vert` and the given fragment shader, drawing into the
 /// HDR and depth targets.
 pub fn camera_pipeline(ctx: &Arc<Context>, name: &str, frag: &[u8]) -> VkResult<Pipeline> {
+    camera_pipeline_of(ctx, name, Some(frag))
+}
+
+/// `surface.vert` with `frag`, or alone (`None`: the depth only, colour writes masked).
+fn camera_pipeline_of(ctx: &Arc<Context>, name: &str, frag: Option<&[u8]>) -> VkResult<Pipeline> {
     let (stride, attrs) = vertex_attributes();
     Pipeline::graphics(
         ctx,
         &GraphicsDesc {
             name,
             vertex_spv: shaders::SURFACE_VERT,
-            fragment_spv: Some(frag),
-            vertex_stride: stride,
-            attributes: attrs,
-            color_formats: vec![HDR_FORMAT],
-            depth_format: Some(DEPTH_FORMAT),
-            cull: raw::CullModeFlags::NONE,
-            depth_test: true,
-            depth_write: true,
-            depth_bias: None,
-            additive_blend: false,
-        },
-    )
-}
-
-/// `surface.vert` alone, writing the depth target (no colour).
-fn depth_pipeline(ctx: &Arc<Context>) -> VkResult<Pipeline> {
-    let (stride, attrs) = vertex_attributes();
-    Pipeline::graphics(
-        ctx,
-        &GraphicsDesc {
-            name: "surface_depth.pipeline",
-            vertex_spv: shaders::SURFACE_VERT,
-            fragment_spv: None,
+            fragment_spv: frag,
             vertex_stride: stride,
             attributes: attrs,
             color_formats: vec![HDR_FORMAT],
@@ -82,7 +65,7 @@ impl SurfacePass {
     pub fn new(ctx: &Arc<Context>) -> VkResult<Self> {
         Ok(SurfacePass {
             baseline: camera_pipeline(ctx, "surface.pipeline", shaders::SURFACE_FRAG)?,
-            depth_only: depth_pipeline(ctx)?,
+            depth_only: camera_pipeline_of(ctx, "surface_depth.pipeline", None)?,
             // Alpha 0: the HDR target's alpha is coverage (1 where an object was drawn).
             clear_color: [0.018, 0.02, 0.026, 0.0],
         })
