@@ -49,18 +49,23 @@ impl<'a> ShadingInputs<'a> {
     /// (`material_binds_match_the_surface_shader` checks the names against surface.frag).
     pub fn material_binds(&self, mat: &'a GpuMaterial) -> Vec<Bind<'a>> {
         let s = self.scene;
-        let [frame, albedo, normal, roughness, specular, _] = MATERIAL_BINDINGS;
+        let [_, albedo, normal, roughness, specular, _] = MATERIAL_BINDINGS;
         let tex = |t: &'a Option<Image>, default: &'a Image| {
             Descriptor::Sampled(t.as_ref().unwrap_or(default), &s.material_sampler)
         };
         vec![
-            Bind::optional(frame, Descriptor::Uniform(self.uniforms)),
+            self.frame_bind(),
             Bind::optional(albedo, tex(&mat.albedo, &s.defaults.white)),
             Bind::optional(normal, tex(&mat.normal, &s.defaults.flat_normal)),
             Bind::optional(roughness, tex(&mat.roughness, &s.defaults.white)),
             Bind::optional(specular, tex(&mat.specular, &s.defaults.white)),
             self.shadow_bind(),
         ]
+    }
+
+    /// The frame uniforms alone (what `surface.vert` reads).
+    pub fn frame_bind(&self) -> Bind<'a> {
+        Bind::optional(MATERIAL_BINDINGS[0], Descriptor::Uniform(self.uniforms))
     }
 
     pub fn shadow_bind(&self) -> Bind<'a> {

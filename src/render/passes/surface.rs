@@ -94,12 +94,12 @@ impl Pass for SurfacePass {
         let s = io.shading.scene;
         // Depth first; the shading draws then pass the depth test (less or equal) only where
         // they are the nearest surface.
+        // The vertex shader reads the frame uniforms (bound once) and the model matrix.
         let p = &self.depth_only;
         rec.bind_pipeline(p);
+        rec.push_descriptors(p, &[io.shading.frame_bind()])?;
         for d in &s.draws {
-            let mat = &s.materials[d.material];
-            rec.push_descriptors(p, &io.shading.material_binds(mat))?;
-            rec.push_constants(p, bytemuck::bytes_of(&mat.push(d.model)))?;
+            rec.push_constants(p, bytemuck::bytes_of(&s.materials[d.material].push(d.model)))?;
             s.meshes[d.mesh].draw(rec);
         }
         for (di, d) in s.draws.iter().enumerate() {
