@@ -447,7 +447,7 @@ fn a_coarse_cluster_threshold_draws_far_fewer_splats() {
 /// bust's face (192 x 256; most of the bust is off screen) both techniques render the same image
 /// with and without the culling, and draw under 0.6 of the splats (measured: 0.50 flat, 0.48
 /// hierarchical). "The same" is to one unit in the last place of the half-float HDR target
-/// (2^-10 of the value): the cut emits splats through atomic counters, so under load their
+/// (2^(e - 10) for a value in [2^e, 2^(e + 1))): the cut emits splats through atomic counters, so under load their
 /// order changes, and the fp32 sum's rounding can tip the final rounding to half float (measured
 /// under load: 4 of 196,608 values of flat splatting, each by one such unit). Culling at a fifth
 /// of the reach leaves edges of 10 %.
@@ -461,8 +461,9 @@ fn splats_out_of_view_are_not_drawn_and_change_nothing() {
         let (all, all_n) = run(false);
         let (culled, culled_n) = run(true);
         let mean = all.chunks(4).map(|p| (p[0] + p[1] + p[2]) as f64).sum::<f64>() / (all.len() / 4 * 3) as f64;
-        // In half-float units in the last place: 2^-10 of the value (2^-24 below the normal range).
-        let ulp = |v: f32| (v.abs() as f64 * 2f64.powi(-10)).max(2f64.powi(-24));
+        // In half-float units in the last place: 2^(e - 10) for a value in [2^e, 2^(e + 1)),
+        // 2^-24 below the normal range. (2^-10 of the value itself would be up to two ulps.)
+        let ulp = |v: f32| 2f64.powf((v.abs() as f64).log2().floor() - 10.0).max(2f64.powi(-24));
         let worst = all.iter().zip(&culled).map(|(a, b)| (a - b).abs() as f64 / ulp(a.max(*b))).fold(0.0, f64::max);
         eprintln!("{technique:?}: {culled_n} of {all_n} splats in view, largest difference {worst:.2} half-float ulps");
         assert!(mean > 0.01, "{technique:?}: the face is dark (mean {mean})");
