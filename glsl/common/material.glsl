@@ -1,5 +1,6 @@
 // Material inputs shared by the surface passes: push constants, textures, normal mapping.
-// Needs the albedo/normal/roughness/specular samplers declared before inclusion.
+// Needs the albedo/normal/roughness/specular samplers declared before inclusion, unless
+// MATERIAL_PUSH_ONLY.
 #ifndef LUCENT_MATERIAL_GLSL
 #define LUCENT_MATERIAL_GLSL
 
@@ -16,16 +17,9 @@ const uint TEX_NORMAL = 2u;
 const uint TEX_ROUGHNESS = 4u;
 const uint TEX_SPECULAR = 8u;
 
-// MATERIAL_LOD (compute shaders, which have no derivatives): the material textures are sampled
-// at the level of detail a UV-space raster of `material_texel` texels per unit of UV would take
-// with implicit derivatives (one map texel per fragment: log2 of the texture size times that).
-#ifdef MATERIAL_LOD
-float material_texel;
-#define MATERIAL_TEXTURE(s, uv) \
-    textureLod(s, uv, log2(float(max(textureSize(s, 0).x, textureSize(s, 0).y)) * material_texel))
-#else
+#ifndef MATERIAL_PUSH_ONLY
+// (MATERIAL_PUSH_ONLY: the push constants alone, for a shader without the material textures.)
 #define MATERIAL_TEXTURE(s, uv) texture(s, uv)
-#endif
 
 struct SurfacePoint {
     vec3 n;
@@ -67,5 +61,6 @@ SurfacePoint surface_point(vec3 world, vec3 normal, vec2 uv_obj, vec4 tangent, b
     }
     return s;
 }
+#endif
 
 #endif

@@ -1,28 +1,24 @@
 #version 450
 // Irradiance map of the optimised path, over the tiles of this frame's culled list: per texel,
 // what irradiance.frag computes for the fragment there (the texture-space G-buffer holds its
-// position, normal and tangent), for gutter texels that of the nearest covered texel (so the
-// result is the dilated map). The material textures are sampled at the level a raster of one
-// texel per fragment takes (material.glsl, MATERIAL_LOD). Also stores each light's shadow factor
+// position, shading normal, specular scale and pre-scatter albedo, from the material textures
+// as that fragment samples them: gbuffer.frag), for gutter texels that of the nearest covered
+// texel (so the result is the dilated map). Also stores each light's shadow factor
 // (0 where the light is behind the surface) for the surface pass's specular. Shadows: the same
 // 3x3 PCF as the raster's, from comparison gathers (lights.glsl, SHADOW_GATHER).
 // TSM (irradiance_tsm.comp): plus the translucency inputs in texture space (d'Eon et al.
 // 2007): the thickness d to the light-facing side (also in alpha, 1 + d mm, blurred with the
 // chain), the back point's map coordinate and how much light this texel lets through.
 #extension GL_EXT_control_flow_attributes : require
-#define MATERIAL_LOD
+#define MATERIAL_PUSH_ONLY
 #define SHADOW_GATHER
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "frame.glsl"
 
-layout(set = 0, binding = 1) uniform sampler2D albedo_tex;
-layout(set = 0, binding = 2) uniform sampler2D normal_tex;
-layout(set = 0, binding = 3) uniform sampler2D roughness_tex;
-layout(set = 0, binding = 4) uniform sampler2D specular_tex;
 layout(set = 0, binding = 5) uniform sampler2DShadow shadow_maps[MAX_LIGHTS];
 layout(set = 0, binding = 6) uniform sampler2D gbuffer_position;
-layout(set = 0, binding = 7) uniform sampler2D gbuffer_normal;
-layout(set = 0, binding = 8) uniform sampler2D gbuffer_tangent;
+layout(set = 0, binding = 7) uniform sampler2D gbuffer_normal;  // shading normal, specular scale
+layout(set = 0, binding = 8) uniform sampler2D gbuffer_albedo;  // albedo^mix
 layout(set = 0, binding = 9) uniform usampler2D nearest;
 layout(set = 0, binding = 10, rgba16f) uniform writeonly image2D dst;
 layout(set = 0, binding = 11, rgba8) uniform writeonly image2D shadow_dst;
@@ -69,10 +65,9 @@ void main() {
         return;
     }
     vec3 world = position.xyz;
-    vec2 t = (vec2(q) + 0.5) / vec2(size);
-    material_texel = 1.0 / float(size.x);
-    SurfacePoint s = surface_point(world, texelFetch(gbuffer_normal, q, 0).xyz, vec2(t.x, 1.0 - t.y),
-                                   texelFetch(gbuffer_tangent, q, 0), true);
+    vec4 normal_spec = texelFetch(gbuffer_normal, q, 0);
+    vec3 n = normal_spec.xyz;
+    float spec_scale = normal_spec.w;
     vec3 e_total = frame.ambient.rgb * PI;
     vec4 shadow = vec4(0.0);
     int count = int(frame.camera_position.w);
@@ -84,24 +79,23 @@ void main() {
         vec3 l;
         vec3 e;
         light_at(i, world, l, e);
-        float n_dot_l = dot(s.n, l);
+        float n_dot_l = dot(n, l);
         if (n_dot_l <= 0.0) {
             continue;
         }
-        vec3 t_in = sss_entry(n_dot_l, s.spec_scale);
-        float sh = shadow_at(i, world, s.n);
+        vec3 t_in = sss_entry(n_dot_l, spec_scale);
+        float sh = shadow_at(i, world, n);
         shadow[i] = sh;
         e_total += e * sh * n_dot_l * t_in;
     }
-    float mix_pre = pc.params.w;
-    vec4 irradiance = vec4(e_total * pow(s.albedo, vec3(mix_pre)), 1.0);
+    vec4 irradiance = vec4(e_total * texelFetch(gbuffer_albedo, q, 0).rgb, 1.0);
 #ifdef TSM
     float d;
     vec2 uv_back;
     float graze;
     // The same back point as the reference path's per-pixel term (tsm_back.glsl), at this texel.
     // (No thickness bound: this pass has no Gaussians; the term is summed in final.comp.)
-    if (!tsm_back_point(world, s.n, pc.extra.y, 0.0, d, uv_back, graze)) {
+    if (!tsm_back_point(world, n, pc.extra.y, 0.0, d, uv_back, graze)) {
         d = NO_BACK_MM;
     }
     irradiance.a = 1.0 + d;

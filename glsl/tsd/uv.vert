@@ -1,6 +1,6 @@
 #version 450
-// Rasterises a mesh in its UV atlas (STRETCH_ONLY: world position only, for tsd_stretch.frag;
-// GBUFFER: without the UV, for gbuffer.frag): map coordinate t = (u, 1 - v), clip = t * 2 - 1.
+// Rasterises a mesh in its UV atlas (STRETCH_ONLY: world position only, for tsd_stretch.frag):
+// map coordinate t = (u, 1 - v), clip = t * 2 - 1.
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
@@ -17,9 +17,7 @@ layout(push_constant) uniform Push {
 layout(location = 0) out vec3 out_world;
 #ifndef STRETCH_ONLY
 layout(location = 1) out vec3 out_normal;
-#ifndef GBUFFER
 layout(location = 2) out vec2 out_uv;
-#endif
 layout(location = 3) out vec4 out_tangent;
 #endif
 
@@ -28,9 +26,7 @@ void main() {
     out_world = world.xyz;
 #ifndef STRETCH_ONLY
     out_normal = transpose(inverse(mat3(pc.model))) * in_normal;
-#ifndef GBUFFER
     out_uv = in_uv;
-#endif
     out_tangent = vec4(mat3(pc.model) * in_tangent.xyz, in_tangent.w);
 #endif
     vec2 t = vec2(in_uv.x, 1.0 - in_uv.y);

@@ -98,7 +98,8 @@ pub fn memory_bytes(object: &Object, variances: &[f32], settings: &TsdSettings, 
 
 pub struct ClassMaps {
     pub plan: ClassPlan,
-    /// World position (coverage in w), normal, tangent per texel (gbuffer.frag).
+    /// World position (coverage in w), shading normal and specular scale, pre-scatter albedo
+    /// per texel (gbuffer.frag).
     pub gbuffer: [Image; 3],
     /// tsd+tsm with the translucency term in texture space: its inputs (irradiance.comp).
     pub back: Option<Image>,

@@ -292,7 +292,8 @@ pub struct FastPipelines {
     pub lists: Pipeline,
 }
 
-/// Formats of the texture-space G-buffer: world position and coverage, normal, tangent.
+/// Formats of the texture-space G-buffer: world position and coverage, shading normal and
+/// specular scale, pre-scatter albedo.
 pub const GBUFFER_FORMATS: [raw::Format; 3] =
     [raw::Format::R32G32B32A32_SFLOAT, raw::Format::R16G16B16A16_SFLOAT, raw::Format::R16G16B16A16_SFLOAT];
 /// Per-light shadow factors of each texel (for the surface pass's specular).
@@ -306,7 +307,7 @@ impl FastPipelines {
         let gbuffer = uv_pipeline_into(
             ctx,
             "tsd_gbuffer.pipeline",
-            shaders::TSD_GBUFFER_VERT,
+            shaders::TSD_UV_VERT,
             shaders::TSD_GBUFFER_FRAG,
             &[0, 1, 2, 3],
             GBUFFER_FORMATS.to_vec(),
@@ -382,6 +383,7 @@ impl Pass for GBufferPass<'_> {
         let clear = Some([0.0; 4]);
         rec.begin_rendering(&[(io.targets[0], clear), (io.targets[1], clear), (io.targets[2], clear)], None);
         rec.bind_pipeline(p);
+        rec.push_descriptors(p, &io.shading.material_binds(&s.materials[d.material]))?;
         rec.push_constants(p, bytemuck::bytes_of(&io.push))?;
         m.draw(rec);
         rec.end_rendering();
@@ -457,15 +459,13 @@ impl Pass for IrradiancePass<'_> {
     }
 
     fn record(&self, rec: &mut Recorder, io: &IrradianceIo) -> VkResult<()> {
-        let s = io.shading.scene;
-        let mat = &s.materials[s.draws[self.object].material];
         let p = &self.pipelines.irradiance;
         let nearest = &io.shading.samplers.nearest;
-        let mut binds = io.shading.material_binds(mat);
+        let mut binds = vec![io.shading.frame_bind(), io.shading.shadow_bind()];
         binds.extend([
             Bind::new("gbuffer_position", Descriptor::Sampled(io.gbuffer[0], nearest)),
             Bind::new("gbuffer_normal", Descriptor::Sampled(io.gbuffer[1], nearest)),
-            Bind::new("gbuffer_tangent", Descriptor::Sampled(io.gbuffer[2], nearest)),
+            Bind::new("gbuffer_albedo", Descriptor::Sampled(io.gbuffer[2], nearest)),
             Bind::new("nearest", Descriptor::Sampled(io.nearest, nearest)),
             Bind::new("dst", Descriptor::StorageImage(io.dst)),
             Bind::new("shadow_dst", Descriptor::StorageImage(io.shadow)),
