@@ -37,7 +37,8 @@ use crate::vk::{raw, Context, Frame, Image, ImageDesc, Usage, VkError, VkResult}
 /// One image of a size class.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Role {
-    /// The texture-space G-buffer: position, normal, tangent.
+    /// The texture-space G-buffer: position, shading normal and specular scale, pre-scatter
+    /// albedo.
     GBuffer(usize),
     Back,
     Dilated,
@@ -306,9 +307,10 @@ impl AdaptiveMaps {
         &self.classes[self.class.get()]
     }
 
-    /// Geometry-only work, once: the texture-space G-buffer of every size class, the stretch
-    /// map and its blurred chain (at the largest resolution, with the reference path's passes),
-    /// and the first contents of the maps that passes write only in part.
+    /// Static work, once: the texture-space G-buffer (geometry and material) of every size
+    /// class, the stretch map and its blurred chain (at the largest resolution, with the
+    /// reference path's passes), and the first contents of the maps that passes write only in
+    /// part.
     pub fn record_once<'a>(
         &'a self,
         cx: &mut PassContext,
