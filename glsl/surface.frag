@@ -265,7 +265,6 @@ layout(location = 0) out vec4 out_color;
 void main() {
     SurfacePoint s = surface_point(in_world, in_normal, in_uv, in_tangent, gl_FrontFacing);
     vec3 v = normalize(frame.camera_position.xyz - in_world);
-    float f0 = f0_from_eta(pc.params.y);
     float n_dot_v = max(dot(s.n, v), 1e-4);
     // Exit through the boundary (sss.glsl): Fresnel-shaped, normalised to the exitance.
     vec3 t_out = sss_exit(n_dot_v, s.spec_scale);
@@ -334,7 +333,7 @@ void main() {
         if (n_dot_l <= 0.0) {
             continue;
         }
-        float spec = s.spec_scale * specular_term(s.n, v, l, s.roughness, f0);
+        float spec = s.spec_scale * specular_term(s.n, v, l, s.roughness, pc.params.y);
 #if defined(TSD_TEXTURE) && !defined(TSM_BACK)
         // Inside a penumbra (and where the map's texels straddle a shadow edge) the texel's
         // factor is too coarse for a highlight: those pixels filter the shadow map themselves.

@@ -252,3 +252,66 @@ cast_shadows = false
         assert!(rel < 0.025 + 3.0 * se / want, "{name}: reference {mean:.5} +- {se:.5} vs model {want:.5}");
     }
 }
+
+/// The specular lobe alone, against Mitsuba's `roughdielectric`: a plane of absorbing medium
+/// (single-scattering albedo 5e-4, and Lucent's albedo 0, so nothing scatters back out) under a
+/// directional light at 55 degrees, seen at the mirror angle, so the highlight's v.h is about
+/// cos 55 = 0.57. There Schlick's approximation is 22 % below the exact Fresnel reflectance for
+/// eta 1.4, which Mitsuba uses. Tolerance 3 % per pixel: three times the reference's largest
+/// per-pixel standard error (0.8 % at 2 x 64 spp), plus Lucent's height-correlated Smith term
+/// against Mitsuba's separable one (0.1 % at these angles for GGX alpha 0.25) and evaluating at
+/// the pixel centre instead of over its box (under 0.5 % for this broad lobe).
+#[test]
+fn a_rough_boundary_reflects_what_the_path_tracer_reflects() {
+    let toml = r#"
+ambient = [0.0, 0.0, 0.0]
+[camera]
+position = [245.7, 172.1, 0.0]
+target = [0.0, 0.0, 0.0]
+fov_y = 20.0
+[output]
+width = 24
+height = 24
+[[material]]
+name = "absorbing"
+sigma_a = [20.0, 20.0, 20.0]
+sigma_s_prime = [0.01, 0.01, 0.01]
+albedo = [0.0, 0.0, 0.0]
+eta = 1.4
+roughness = 0.5
+[[object]]
+name = "plane"
+shape = { type = "plane", size_x = 400.0, size_z = 400.0 }
+material = "absorbing"
+[[light]]
+type = "directional"
+direction = [0.81915204, -0.57357644, 0.0]
+intensity = 2.0
+cast_shadows = false
+"#;
+    let dir = scratch("specular-lobe");
+    let (scene, refimg, noise) = reference(&dir, toml, 64);
+    let mut o = RenderOptions::for_scene(&scene);
+    o.technique = Technique::Baseline;
+    o.ambient = Vec3::ZERO;
+    let lucent = common::render_validated(&scene, o);
+    let (w, h) = (scene.width, scene.height);
+    let (mut worst, mut worst_noise) = (0.0f32, 0.0f32);
+    for y in 0..h {
+        for x in 0..w {
+            let r = px(&refimg, w, x, y).x;
+            let l = px(&lucent.hdr_rgba32f, w, x, y).x;
+            // The lobe covers the whole image: its dimmest corner is a quarter of its peak.
+            assert!(r > 0.05, "pixel ({x}, {y}): the reference's highlight is {r}, not the lobe");
+            worst = worst.max((l / r - 1.0).abs());
+            worst_noise = worst_noise.max(px(&noise, w, x, y).x / r);
+        }
+    }
+    eprintln!(
+        "specular lobe: Lucent within {:.2} % (reference noise up to {:.2} %)",
+        100.0 * worst,
+        100.0 * worst_noise
+    );
+    assert!(worst_noise < 0.015, "the reference is too noisy for the test: {:.2} %", 100.0 * worst_noise);
+    assert!(worst < 0.03, "Lucent's specular lobe is off the path tracer's by {:.2} %", 100.0 * worst);
+}

@@ -4,16 +4,17 @@
 
 const float PI = 3.14159265358979;
 
-// Schlick's approximation with F0 from the index of refraction.
-float fresnel_schlick(float cos_theta, float f0) {
-    float m = clamp(1.0 - cos_theta, 0.0, 1.0);
-    float m2 = m * m;
-    return f0 + (1.0 - f0) * m2 * m2 * m;
-}
-
-float f0_from_eta(float eta) {
-    float r = (eta - 1.0) / (eta + 1.0);
-    return r * r;
+// Unpolarised Fresnel reflectance from outside (index 1) into a medium of relative index eta.
+// Exact, not Schlick's approximation: for eta 1.4 that is 20-23 % low at cos 0.5-0.6, where the
+// highlights of back-lit scenes lie (scenes/compare/grazing-ball.toml), and the boundary terms
+// (sss.glsl) let in 1 - F of this same F.
+float fresnel_dielectric(float cos_i, float eta) {
+    float c = clamp(cos_i, 0.0, 1.0);
+    float sin_t2 = (1.0 - c * c) / (eta * eta);
+    float ct = sqrt(max(1.0 - sin_t2, 0.0));
+    float rs = (c - eta * ct) / max(c + eta * ct, 1e-8);
+    float rp = (eta * c - ct) / max(eta * c + ct, 1e-8);
+    return 0.5 * (rs * rs + rp * rp);
 }
 
 // GGX normal distribution; alpha = roughness^2.
@@ -31,14 +32,14 @@ float smith_v(float n_dot_l, float n_dot_v, float alpha) {
     return 0.5 / max(gv + gl, 1e-6);
 }
 
-// Specular BRDF value times N.L for unit irradiance.
-float specular_term(vec3 n, vec3 v, vec3 l, float roughness, float f0) {
+// Specular BRDF value times N.L for unit irradiance, for a boundary of relative index eta.
+float specular_term(vec3 n, vec3 v, vec3 l, float roughness, float eta) {
     vec3 h = normalize(v + l);
     float n_dot_l = max(dot(n, l), 0.0);
     float n_dot_v = max(dot(n, v), 1e-4);
     float n_dot_h = max(dot(n, h), 0.0);
     float alpha = max(roughness * roughness, 1e-3);
-    return ggx_d(n_dot_h, alpha) * smith_v(n_dot_l, n_dot_v, alpha) * fresnel_schlick(max(dot(v, h), 0.0), f0) * n_dot_l;
+    return ggx_d(n_dot_h, alpha) * smith_v(n_dot_l, n_dot_v, alpha) * fresnel_dielectric(dot(v, h), eta) * n_dot_l;
 }
 
 #endif

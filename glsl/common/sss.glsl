@@ -9,19 +9,9 @@
 //   with F_mean = 2 int F mu dmu (albedo.w), m1 = 2 int (1 - cos_t) mu dmu (closed form below)
 //   and m2 = 2 int F (1 - cos_t) mu dmu (oblique.a), computed on the CPU for the material's eta.
 //   s is the specular strength (0: no boundary at all).
-// Needs material.glsl (pc).
+// Needs brdf.glsl (fresnel_dielectric) and material.glsl (pc).
 #ifndef LUCENT_SSS_GLSL
 #define LUCENT_SSS_GLSL
-
-// Unpolarised Fresnel reflectance from outside (index 1) into a medium of relative index eta.
-float fresnel_dielectric(float cos_i, float eta) {
-    float c = clamp(cos_i, 0.0, 1.0);
-    float sin_t2 = (1.0 - c * c) / (eta * eta);
-    float ct = sqrt(max(1.0 - sin_t2, 0.0));
-    float rs = (c - eta * ct) / max(c + eta * ct, 1e-8);
-    float rp = (eta * c - ct) / max(eta * c + ct, 1e-8);
-    return 0.5 * (rs * rs + rp * rp);
-}
 
 // Fraction of the incident irradiance that enters the surface, per channel weighted by how much
 // more the medium reflects light that entered at this angle than at normal incidence.
