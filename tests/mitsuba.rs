@@ -76,6 +76,14 @@ fn reference(dir: &Path, toml: &str, spp: u32) -> (Scene, Vec<f32>, Vec<f32>) {
     (scene, load(&exr), load(&dir.join("ref.noise.exr")))
 }
 
+/// Lucent's baseline render of `scene` with the ambient term off, as the exported scene has none.
+fn baseline(scene: &Scene) -> lucent::render::RenderedImage {
+    let mut o = RenderOptions::for_scene(scene);
+    o.technique = Technique::Baseline;
+    o.ambient = Vec3::ZERO;
+    common::render_validated(scene, o)
+}
+
 fn px(img: &[f32], w: u32, x: u32, y: u32) -> Vec3 {
     let i = ((y * w + x) * 4) as usize;
     Vec3::new(img[i], img[i + 1], img[i + 2])
@@ -139,10 +147,7 @@ fn lambertian_plane_under_each_light_matches_the_closed_form() {
     for light in ["directional", "point", "spot"] {
         let dir = scratch(&format!("plane-{light}"));
         let (scene, refimg, _) = reference(&dir, &format!("{PLANE}{}", light_table(light)), 16);
-        let mut o = RenderOptions::for_scene(&scene);
-        o.technique = Technique::Baseline;
-        o.ambient = Vec3::ZERO;
-        let lucent = common::render_validated(&scene, o);
+        let lucent = baseline(&scene);
         let (w, h) = (scene.width, scene.height);
         let (mut worst_ref, mut worst_lucent) = (0.0f32, 0.0f32);
         for y in 0..h {
@@ -291,10 +296,7 @@ cast_shadows = false
 "#;
     let dir = scratch("specular-lobe");
     let (scene, refimg, noise) = reference(&dir, toml, 64);
-    let mut o = RenderOptions::for_scene(&scene);
-    o.technique = Technique::Baseline;
-    o.ambient = Vec3::ZERO;
-    let lucent = common::render_validated(&scene, o);
+    let lucent = baseline(&scene);
     let (w, h) = (scene.width, scene.height);
     let (mut worst, mut worst_noise) = (0.0f32, 0.0f32);
     for y in 0..h {
