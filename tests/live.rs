@@ -122,7 +122,7 @@ fn the_cluster_threshold_is_a_live_setting_of_hierarchical_splatting() {
 /// The sliders that live in the per-object uniform blocks (scattering-width scale,
 /// translucency strength, albedo mix) apply without a new renderer and give what a renderer
 /// made with them gives, for texture-space diffusion (whose stretch maps are blurred again) and
-/// translucent shadow maps.
+/// translucent shadow maps; on the optimised texture-space path all but the width scale.
 #[test]
 fn subsurface_settings_apply_live_like_a_renderer_made_with_them() {
     let ctx = common::validated_context();
@@ -146,6 +146,23 @@ fn subsurface_settings_apply_live_like_a_renderer_made_with_them() {
             let e = live.set_tunable("sharpness", 0.5).unwrap_err().to_string();
             assert!(e.contains("no setting \"sharpness\""), "{e}");
             assert!(live.render().unwrap().ldr_rgba8 == expected.ldr_rgba8);
+        }
+        // The optimised path bakes the pre-scatter albedo albedo^mix into its texture-space
+        // G-buffer at load; a new mix must bake it again (the width scale is fixed there).
+        let settings = SubsurfaceSettings { albedo_mix: 0.2, width_scale: 1.0, translucency_scale: 3.0 };
+        for technique in [Technique::Tsd, Technique::TsdTsm] {
+            let mut live = Renderer::new(&ctx, &scene, options(&scene, technique)).unwrap();
+            let before = live.render().unwrap();
+            live.set_subsurface(&settings).unwrap();
+            let after = live.render().unwrap();
+            assert_ne!(before.ldr_rgba8, after.ldr_rgba8, "{technique:?} optimised: the settings change the image");
+            let mut o = options(&scene, technique);
+            o.subsurface = settings.clone();
+            let expected = Renderer::new(&ctx, &scene, o).unwrap().render().unwrap();
+            assert!(
+                after.ldr_rgba8 == expected.ldr_rgba8,
+                "{technique:?} optimised: live settings differ from a new renderer's"
+            );
         }
     }
     check_log(ctx);
