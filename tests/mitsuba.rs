@@ -261,11 +261,13 @@ cast_shadows = false
 /// The specular lobe alone, against Mitsuba's `roughdielectric`: a plane of absorbing medium
 /// (single-scattering albedo 5e-4, and Lucent's albedo 0, so nothing scatters back out) under a
 /// directional light at 55 degrees, seen at the mirror angle, so the highlight's v.h is about
-/// cos 55 = 0.57. There Schlick's approximation is 22 % below the exact Fresnel reflectance for
-/// eta 1.4, which Mitsuba uses. Tolerance 3 % per pixel: three times the reference's largest
-/// per-pixel standard error (0.8 % at 2 x 64 spp), plus Lucent's height-correlated Smith term
-/// against Mitsuba's separable one (0.1 % at these angles for GGX alpha 0.25) and evaluating at
-/// the pixel centre instead of over its box (under 0.5 % for this broad lobe).
+/// cos 55 = 0.57. There Schlick's approximation is 23 % below the exact Fresnel reflectance for
+/// eta 1.4, which Mitsuba uses. What the tolerances hold besides the reference's noise: Lucent's
+/// height-correlated Smith term against Mitsuba's separable one (0.1 % at these angles for GGX
+/// alpha 0.25) and evaluating at the pixel centre instead of over its box (under 0.5 % for this
+/// broad lobe), so 0.6 %. The mean over the image within 1 % (its standard error is about
+/// 0.03 %), and each pixel within 0.6 % plus five of its standard errors (the largest is 0.8 %
+/// at 2 x 64 spp; five keeps a chance failure among 576 pixels below 1e-3).
 #[test]
 fn a_rough_boundary_reflects_what_the_path_tracer_reflects() {
     let toml = r#"
@@ -298,22 +300,26 @@ cast_shadows = false
     let (scene, refimg, noise) = reference(&dir, toml, 64);
     let lucent = baseline(&scene);
     let (w, h) = (scene.width, scene.height);
-    let (mut worst, mut worst_noise) = (0.0f32, 0.0f32);
+    let (mut sum_l, mut sum_r, mut worst) = (0.0f64, 0.0f64, 0.0f32);
     for y in 0..h {
         for x in 0..w {
             let r = px(&refimg, w, x, y).x;
             let l = px(&lucent.hdr_rgba32f, w, x, y).x;
+            let se = px(&noise, w, x, y).x;
             // The lobe covers the whole image: its dimmest corner is a quarter of its peak.
             assert!(r > 0.05, "pixel ({x}, {y}): the reference's highlight is {r}, not the lobe");
-            worst = worst.max((l / r - 1.0).abs());
-            worst_noise = worst_noise.max(px(&noise, w, x, y).x / r);
+            assert!(se < 0.015 * r, "pixel ({x}, {y}): the reference is too noisy for the test: {se} of {r}");
+            let off = (l - r).abs();
+            assert!(
+                off < 0.006 * r + 5.0 * se,
+                "pixel ({x}, {y}): Lucent's specular {l} against the path tracer's {r} +- {se}"
+            );
+            worst = worst.max(off / r);
+            sum_l += l as f64;
+            sum_r += r as f64;
         }
     }
-    eprintln!(
-        "specular lobe: Lucent within {:.2} % (reference noise up to {:.2} %)",
-        100.0 * worst,
-        100.0 * worst_noise
-    );
-    assert!(worst_noise < 0.015, "the reference is too noisy for the test: {:.2} %", 100.0 * worst_noise);
-    assert!(worst < 0.03, "Lucent's specular lobe is off the path tracer's by {:.2} %", 100.0 * worst);
+    let mean = sum_l / sum_r;
+    eprintln!("specular lobe: Lucent's mean {mean:.4} of the path tracer's, worst pixel {:.2} % off", 100.0 * worst);
+    assert!((mean - 1.0).abs() < 0.01, "Lucent's specular lobe is {mean:.4} of the path tracer's");
 }

@@ -5,8 +5,8 @@
 const float PI = 3.14159265358979;
 
 // Unpolarised Fresnel reflectance from outside (index 1) into a medium of relative index eta.
-// Exact, not Schlick's approximation: for eta 1.4 that is 20-23 % low at cos 0.5-0.6, where the
-// highlights of back-lit scenes lie (scenes/compare/grazing-ball.toml), and the boundary terms
+// Exact, not Schlick's approximation: for eta 1.4 that is 19-23 % low at cos 0.5-0.6, where the
+// highlights of back-lit scenes lie (scenes/compare/specular-ball.toml), and the boundary terms
 // (sss.glsl) let in 1 - F of this same F.
 float fresnel_dielectric(float cos_i, float eta) {
     float c = clamp(cos_i, 0.0, 1.0);

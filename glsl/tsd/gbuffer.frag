@@ -1,5 +1,5 @@
 #version 450
-// Texture-space G-buffer of the optimised path (rendered once per size class, with gbuffer.vert):
+// Texture-space G-buffer of the optimised path (rendered once per size class, with uv.vert):
 // per texel, what the irradiance raster's fragment there computes before lighting: world
 // position (coverage in w), the shading normal (normal-mapped, as `surface_point` with the front
 // face) and the specular scale, and the pre-scatter albedo albedo^mix. The objects are rigid and

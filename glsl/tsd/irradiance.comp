@@ -66,7 +66,7 @@ void main() {
     }
     vec3 world = position.xyz;
     vec4 normal_spec = texelFetch(gbuffer_normal, q, 0);
-    vec3 n = normal_spec.xyz;
+    vec3 n = normalize(normal_spec.xyz);  // (16-bit: its length is off by up to 1e-3)
     float spec_scale = normal_spec.w;
     vec3 e_total = frame.ambient.rgb * PI;
     vec4 shadow = vec4(0.0);

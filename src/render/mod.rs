@@ -293,7 +293,8 @@ impl Renderer {
         Ok(r)
     }
 
-    /// Work that depends only on geometry (TSD stretch maps), recorded once after upload.
+    /// Work that depends only on the geometry, the materials and the subsurface settings (TSD
+    /// stretch maps, the optimised path's texture-space G-buffer), recorded once after upload.
     fn record_once(&mut self) -> VkResult<()> {
         let view = self.view();
         let Some(t) = &self.technique else { return Ok(()) };
@@ -544,8 +545,8 @@ impl Renderer {
 
     /// New shared subsurface settings (albedo mix, scattering-width and translucency scales)
     /// without recreating the renderer: waits for the frames in flight, rewrites the technique's
-    /// per-object parameters and redoes its geometry-only work (the stretch maps are blurred with
-    /// the scattering widths).
+    /// per-object parameters and redoes its static work (the stretch maps are blurred with the
+    /// scattering widths; the optimised TSD G-buffer bakes albedo^mix).
     pub fn set_subsurface(&mut self, settings: &SubsurfaceSettings) -> VkResult<()> {
         settings.validate().map_err(VkError::Other)?;
         if *settings == self.options.subsurface {

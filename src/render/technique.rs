@@ -72,7 +72,8 @@ pub trait SubsurfaceTechnique {
     /// Fills the technique's part of the frame uniforms (e.g. light-view matrices).
     fn frame_uniforms(&self, _u: &mut FrameUniforms) {}
 
-    /// Work that depends only on geometry, recorded once after creation (e.g. stretch maps).
+    /// Work that depends only on the geometry, the materials and the subsurface settings,
+    /// recorded once after creation and after `set_subsurface` (e.g. stretch maps).
     fn record_once(&self, _cx: &mut PassContext, _shading: &ShadingInputs) -> VkResult<()> {
         Ok(())
     }
