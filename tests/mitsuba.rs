@@ -178,24 +178,29 @@ fn exit_factor(m: &lucent::profiles::Material, cos_o: f64) -> f64 {
 
 /// A thick slab (400 x 400 x 120 mm: semi-infinite for these media) under a directional light:
 /// the reference's mean radiance over the centre pixels matches
-/// `(1 - F(theta_i)) gain(theta_i) R E cos(theta_i) exit(theta_o) / pi` (glsl/common/sss.glsl),
-/// R the total reflectance from Lucent's own Monte Carlo at normal incidence. Marble and skin lit
-/// at normal incidence and seen 30 degrees off the normal, and skin lit and seen at 75 degrees,
-/// where the oblique gain matters (without it, entry and exit, the model is 9.7 % low there;
-/// with it 0.8 %). Tolerance: 2.5 % plus three standard errors of the reference's mean. What the
+/// `(1 - F(theta_f)) gain(theta_i) R E cos(theta_i) exit(theta_o) / pi` (glsl/common/sss.glsl),
+/// R the total reflectance from Lucent's own Monte Carlo at normal incidence, theta_f the rough
+/// boundary's entry angle (`fresnel::rough_entry_cosine`). Marble and skin lit at normal
+/// incidence and seen 30 degrees off the normal; skin lit and seen at 75 degrees, where the
+/// oblique gain matters (without it, entry and exit, the model is 9.7 % low there; with it
+/// 0.8 %); and skin lit at 81.4 degrees (cos 0.15) through a GGX alpha 0.05 boundary, where the
+/// smooth Fresnel lets in 5.5 % too little (the rough entry: 0.5 %). Tolerance: 2.5 % plus three
+/// standard errors of the reference's mean. What the
 /// 2.5 % holds: the gain's table and linear form (1 %, `profiles::oblique`), the exit shape (the
 /// model is within 1 % of references at 0-75 degrees in and out for skin1's red channel), the
-/// GGX alpha 0.01 boundary's energy loss (0.4-0.5 %), Lucent's Monte Carlo (0.1 % standard error
-/// at 2e5 photons) and its radial cut at r_max. The oblique case renders 16x16 pixels so its
-/// standard error (0.6 %) leaves the missing gain far outside the tolerance.
+/// GGX boundary's energy loss (0.4-0.5 % at alpha 0.01, under 2 % at 0.05: REFERENCE.md), the
+/// rough entry's fit (1 % at cos 0.15 and alpha 0.05), Lucent's Monte Carlo (0.1 % standard error
+/// at 2e5 photons) and its radial cut at r_max. The oblique cases render 16x16 pixels so their
+/// standard errors (0.5-0.6 %) leave the missing gain and the smooth entry outside the tolerance.
 #[test]
 fn thick_slabs_reflect_what_the_monte_carlo_gives() {
     let cases = [
-        ("marble", 0.0021f32, 2.19f32, 1.5f32, 0.0f32, 30.0f32, 96u32, 8u32),
-        ("skin", 0.032, 0.74, 1.5, 0.0, 30.0, 64, 8),
-        ("skin-oblique", 0.032, 0.74, 1.4, 75.0, 75.0, 128, 16),
+        ("marble", 0.0021f32, 2.19f32, 1.5f32, 0.1f32, 0.0f32, 30.0f32, 96u32, 8u32),
+        ("skin", 0.032, 0.74, 1.5, 0.1, 0.0, 30.0, 64, 8),
+        ("skin-oblique", 0.032, 0.74, 1.4, 0.1, 75.0, 75.0, 128, 16),
+        ("skin-grazing", 0.032, 0.74, 1.4, 0.2236, 81.37, 30.0, 128, 16),
     ];
-    for (name, sigma_a, sigma_s, eta, light_deg, view_deg, spp, size) in cases {
+    for (name, sigma_a, sigma_s, eta, roughness, light_deg, view_deg, spp, size) in cases {
         let (li, vo) = (light_deg.to_radians(), view_deg.to_radians());
         // Camera and light on the same side (-x), in the x-y plane; the slab's top face is y = 0.
         let (cx, cy) = (-400.0 * vo.sin(), 400.0 * vo.cos());
@@ -216,7 +221,7 @@ name = "m"
 sigma_a = [{sigma_a}, {sigma_a}, {sigma_a}]
 sigma_s_prime = [{sigma_s}, {sigma_s}, {sigma_s}]
 eta = {eta}
-roughness = 0.1
+roughness = {roughness}
 [[object]]
 name = "slab"
 shape = {{ type = "slab", size_x = 600.0, size_z = 600.0, thickness = 120.0 }}
@@ -236,7 +241,9 @@ cast_shadows = false
         let mc = simulate(&m, &cfg).unwrap();
         let r_total = (mc.total_multiple + mc.total_single).x as f64;
         let cos_i = li.cos();
-        let entry = (1.0 - lucent::profiles::fresnel::dielectric(cos_i as f64, 1.0, eta as f64))
+        let alpha = (roughness * roughness) as f64;
+        let cos_f = lucent::profiles::fresnel::rough_entry_cosine(cos_i as f64, alpha);
+        let entry = (1.0 - lucent::profiles::fresnel::dielectric(cos_f, 1.0, eta as f64))
             * lucent::profiles::oblique::factor(lucent::profiles::oblique::slopes(&m), eta, cos_i).x as f64;
         let want = entry * r_total * cos_i as f64 * exit_factor(&m, vo.cos() as f64) / std::f64::consts::PI;
         let (w, h) = (scene.width, scene.height);

@@ -22,6 +22,20 @@ vec3 sss_entry(float n_dot_l, float spec_scale) {
     return (1.0 - spec_scale * fresnel_dielectric(c, eta)) * (1.0 + pc.oblique.rgb * (1.0 - cos_t));
 }
 
+// sss_entry for light from a lamp through the material's rough boundary (GGX `alpha`): a grazing
+// beam sees the microfacets that face it, so more of it enters than the smooth Fresnel lets in;
+// the Fresnel term is taken at sqrt(n.l^2 + (1.4 min(alpha, 0.2))^2), a fit of the visible
+// normals' average (src/profiles/fresnel.rs, rough_entry_cosine). The medium's oblique gain keeps the
+// mean surface's refraction. (The exit keeps the smooth shape: it is normalised to the exitance.)
+vec3 sss_entry_rough(float n_dot_l, float spec_scale, float alpha) {
+    float c = clamp(n_dot_l, 0.0, 1.0);
+    float eta = pc.params.y;
+    float cos_t = sqrt(max(1.0 - (1.0 - c * c) / (eta * eta), 0.0));
+    float a = min(alpha, 0.2);
+    float c_eff = min(sqrt(c * c + 1.96 * a * a), 1.0);
+    return (1.0 - spec_scale * fresnel_dielectric(c_eff, eta)) * (1.0 + pc.oblique.rgb * (1.0 - cos_t));
+}
+
 // Radiance per unit exitance leaving towards the viewer, times pi (1 for a Lambertian exit).
 // By reciprocity its shape is the entry's, evaluated at n.v.
 vec3 sss_exit(float n_dot_v, float spec_scale) {

@@ -18,7 +18,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 5) uniform sampler2DShadow shadow_maps[MAX_LIGHTS];
 layout(set = 0, binding = 6) uniform sampler2D gbuffer_position;
 layout(set = 0, binding = 7) uniform sampler2D gbuffer_normal;  // shading normal, specular scale
-layout(set = 0, binding = 8) uniform sampler2D gbuffer_albedo;  // albedo^mix
+layout(set = 0, binding = 8) uniform sampler2D gbuffer_albedo;  // albedo^mix, roughness
 layout(set = 0, binding = 9) uniform usampler2D nearest;
 layout(set = 0, binding = 10, rgba16f) uniform writeonly image2D dst;
 layout(set = 0, binding = 11, rgba8) uniform writeonly image2D shadow_dst;
@@ -66,6 +66,8 @@ void main() {
     }
     vec3 world = position.xyz;
     vec4 normal_spec = texelFetch(gbuffer_normal, q, 0);
+    vec4 albedo_rough = texelFetch(gbuffer_albedo, q, 0);
+    float alpha = albedo_rough.a * albedo_rough.a;
     vec3 n = normalize(normal_spec.xyz);  // (16-bit: its length is off by up to 1e-3)
     float spec_scale = normal_spec.w;
     vec3 e_total = frame.ambient.rgb * PI;
@@ -83,12 +85,12 @@ void main() {
         if (n_dot_l <= 0.0) {
             continue;
         }
-        vec3 t_in = sss_entry(n_dot_l, spec_scale);
+        vec3 t_in = sss_entry_rough(n_dot_l, spec_scale, alpha);
         float sh = shadow_at(i, world, n);
         shadow[i] = sh;
         e_total += e * sh * n_dot_l * t_in;
     }
-    vec4 irradiance = vec4(e_total * texelFetch(gbuffer_albedo, q, 0).rgb, 1.0);
+    vec4 irradiance = vec4(e_total * albedo_rough.rgb, 1.0);
 #ifdef TSM
     float d;
     vec2 uv_back;

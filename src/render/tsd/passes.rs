@@ -293,7 +293,7 @@ pub struct FastPipelines {
 }
 
 /// Formats of the texture-space G-buffer: world position and coverage, shading normal and
-/// specular scale, pre-scatter albedo.
+/// specular scale, pre-scatter albedo and roughness.
 pub const GBUFFER_FORMATS: [raw::Format; 3] =
     [raw::Format::R32G32B32A32_SFLOAT, raw::Format::R16G16B16A16_SFLOAT, raw::Format::R16G16B16A16_SFLOAT];
 /// Per-light shadow factors of each texel (for the surface pass's specular).
