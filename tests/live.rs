@@ -119,6 +119,26 @@ fn the_cluster_threshold_is_a_live_setting_of_hierarchical_splatting() {
     check_log(ctx);
 }
 
+/// Renders with `o`, applies `settings` live, and checks the image changed and equals that of a
+/// renderer made with them; returns the live renderer and that image.
+fn apply_live(
+    ctx: &std::sync::Arc<Context>,
+    scene: &Scene,
+    o: RenderOptions,
+    settings: &SubsurfaceSettings,
+    what: &str,
+) -> (Renderer, Vec<u8>) {
+    let mut live = Renderer::new(ctx, scene, o.clone()).unwrap();
+    let before = live.render().unwrap();
+    live.set_subsurface(settings).unwrap();
+    let after = live.render().unwrap();
+    assert_ne!(before.ldr_rgba8, after.ldr_rgba8, "{what}: the settings change the image");
+    let expected =
+        Renderer::new(ctx, scene, RenderOptions { subsurface: settings.clone(), ..o }).unwrap().render().unwrap();
+    assert!(after.ldr_rgba8 == expected.ldr_rgba8, "{what}: live settings differ from a new renderer's");
+    (live, expected.ldr_rgba8)
+}
+
 /// The sliders that live in the per-object uniform blocks (scattering-width scale,
 /// translucency strength, albedo mix) apply without a new renderer and give what a renderer
 /// made with them gives, for texture-space diffusion (whose stretch maps are blurred again) and
@@ -131,38 +151,20 @@ fn subsurface_settings_apply_live_like_a_renderer_made_with_them() {
         scene.lights = moved_lights(&scene);
         let settings = SubsurfaceSettings { albedo_mix: 0.2, width_scale: 2.5, translucency_scale: 3.0 };
         for technique in [Technique::TsdTsm, Technique::Tsm, Technique::SplatHier] {
-            let mut live = Renderer::new(&ctx, &scene, demo_options(&scene, technique)).unwrap();
-            let before = live.render().unwrap();
-            live.set_subsurface(&settings).unwrap();
-            let after = live.render().unwrap();
-            assert_ne!(before.ldr_rgba8, after.ldr_rgba8, "{technique:?}: the settings change the image");
-            let mut o = demo_options(&scene, technique);
-            o.subsurface = settings.clone();
-            let expected = Renderer::new(&ctx, &scene, o).unwrap().render().unwrap();
-            assert!(after.ldr_rgba8 == expected.ldr_rgba8, "{technique:?}: live settings differ from a new renderer's");
+            let o = demo_options(&scene, technique);
+            let (mut live, expected) = apply_live(&ctx, &scene, o, &settings, &format!("{technique:?}"));
             let bad = SubsurfaceSettings { width_scale: 0.0, ..settings.clone() };
             assert!(live.set_subsurface(&bad).unwrap_err().to_string().contains("scattering-width scale"));
             // A setting the technique does not have is an error naming it; the renderer still works.
             let e = live.set_tunable("sharpness", 0.5).unwrap_err().to_string();
             assert!(e.contains("no setting \"sharpness\""), "{e}");
-            assert!(live.render().unwrap().ldr_rgba8 == expected.ldr_rgba8);
+            assert!(live.render().unwrap().ldr_rgba8 == expected);
         }
         // The optimised path bakes the pre-scatter albedo albedo^mix into its texture-space
         // G-buffer at load; a new mix must bake it again (the width scale is fixed there).
         let settings = SubsurfaceSettings { albedo_mix: 0.2, width_scale: 1.0, translucency_scale: 3.0 };
         for technique in [Technique::Tsd, Technique::TsdTsm] {
-            let mut live = Renderer::new(&ctx, &scene, options(&scene, technique)).unwrap();
-            let before = live.render().unwrap();
-            live.set_subsurface(&settings).unwrap();
-            let after = live.render().unwrap();
-            assert_ne!(before.ldr_rgba8, after.ldr_rgba8, "{technique:?} optimised: the settings change the image");
-            let mut o = options(&scene, technique);
-            o.subsurface = settings.clone();
-            let expected = Renderer::new(&ctx, &scene, o).unwrap().render().unwrap();
-            assert!(
-                after.ldr_rgba8 == expected.ldr_rgba8,
-                "{technique:?} optimised: live settings differ from a new renderer's"
-            );
+            apply_live(&ctx, &scene, options(&scene, technique), &settings, &format!("{technique:?} optimised"));
         }
     }
     check_log(ctx);
