@@ -350,12 +350,12 @@ void main() {
 #endif
 #ifdef SPLAT
         // The sub-pixel Gaussians' exitance: their weights times the irradiance that entered.
-        color += local_w * e * sh * n_dot_l * sss_entry_rough(n_dot_l, s.spec_scale, s.roughness * s.roughness) * s.albedo * t_out / PI;
+        color += local_w * e * sh * n_dot_l * sss_entry(n_dot_l, s.spec_scale, s.roughness) * s.albedo * t_out / PI;
 #endif
 #if defined(TSD) || defined(TSD_TEXTURE) || defined(TSM_GATHER) || defined(SPLAT)
         color += e * sh * vec3(spec);
 #else
-        vec3 t_in = sss_entry_rough(n_dot_l, s.spec_scale, s.roughness * s.roughness);
+        vec3 t_in = sss_entry(n_dot_l, s.spec_scale, s.roughness);
         color += e * sh * (s.albedo / PI * n_dot_l * t_in * t_out + vec3(spec));
 #endif
     }

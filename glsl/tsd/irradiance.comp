@@ -67,7 +67,6 @@ void main() {
     vec3 world = position.xyz;
     vec4 normal_spec = texelFetch(gbuffer_normal, q, 0);
     vec4 albedo_rough = texelFetch(gbuffer_albedo, q, 0);
-    float alpha = albedo_rough.a * albedo_rough.a;
     vec3 n = normalize(normal_spec.xyz);  // (16-bit: its length is off by up to 1e-3)
     float spec_scale = normal_spec.w;
     vec3 e_total = frame.ambient.rgb * PI;
@@ -85,7 +84,7 @@ void main() {
         if (n_dot_l <= 0.0) {
             continue;
         }
-        vec3 t_in = sss_entry_rough(n_dot_l, spec_scale, alpha);
+        vec3 t_in = sss_entry(n_dot_l, spec_scale, albedo_rough.a);
         float sh = shadow_at(i, world, n);
         shadow[i] = sh;
         e_total += e * sh * n_dot_l * t_in;

@@ -33,7 +33,7 @@ void main() {
         if (n_dot_l <= 0.0) {
             continue;
         }
-        vec3 t_in = sss_entry_rough(n_dot_l, s.spec_scale, s.roughness * s.roughness);
+        vec3 t_in = sss_entry(n_dot_l, s.spec_scale, s.roughness);
         e_total += e * shadow_at(i, in_world, s.n) * n_dot_l * t_in;
     }
     float mix_pre = pc.params.w;

@@ -45,7 +45,7 @@ void main() {
         n = -n;
     }
     float n_dot_l = max(dot(n, l), 0.0);
-    vec3 t_in = sss_entry_rough(n_dot_l, s.spec_scale, s.roughness * s.roughness);
+    vec3 t_in = sss_entry(n_dot_l, s.spec_scale, s.roughness);
     // The surface area the texel covers: its cross-section seen from the light (the lateral part
     // of the position's derivatives, exact even across depth discontinuities, where the full
     // derivatives are not) over the geometric cosine, which is clamped at grazing angles.

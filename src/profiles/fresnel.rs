@@ -17,8 +17,7 @@ pub fn dielectric(cos_i: f64, n_i: f64, n_t: f64) -> f64 {
     0.5 * (rs * rs + rp * rp)
 }
 
-/// How much wider than a pixel of GGX alpha the cosine that light entering a rough boundary
-/// effectively meets is (`rough_entry_cosine`).
+/// The spread that `rough_entry_cosine` adds to a beam's cosine, in units of GGX alpha.
 pub const ROUGH_ENTRY_SPREAD: f64 = 1.4;
 
 /// The roughness above which `rough_entry_cosine` takes this one's: its fit overshoots beyond.
@@ -31,7 +30,7 @@ pub const ROUGH_ENTRY_MAX_ALPHA: f64 = 0.2;
 /// 0.1 and 1.03x at 0.2. For cos >= 0.1 this fit of that average is within 4 % for alpha <= 0.1,
 /// 7 % at 0.2 and 10 % at 0.5 (tests below), where the smooth value is 16 % low at alpha 0.05 and
 /// cos 0.1, 18 % at alpha 0.2 and cos 0.2, and 50 % at alpha 0.5 and cos 0.1. Shared with
-/// `glsl/common/sss.glsl` (`sss_entry_rough`).
+/// `glsl/common/sss.glsl` (`sss_entry`).
 pub fn rough_entry_cosine(cos_i: f64, alpha: f64) -> f64 {
     (cos_i * cos_i + (ROUGH_ENTRY_SPREAD * alpha.min(ROUGH_ENTRY_MAX_ALPHA)).powi(2)).sqrt().min(1.0)
 }
@@ -120,19 +119,16 @@ pub fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DVec3;
 
     /// 1 - F(i.m) averaged over GGX's visible normals for a beam at cosine `mu` (Heitz 2018's
     /// sampling of the visible normals maps the unit square onto them, so a midpoint grid over
     /// the square integrates the average deterministically).
     fn rough_transmission(mu: f64, alpha: f64, eta: f64) -> f64 {
-        let wi = [(1.0 - mu * mu).sqrt(), 0.0, mu];
-        let vh = {
-            let v = [alpha * wi[0], alpha * wi[1], wi[2]];
-            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            [v[0] / l, v[1] / l, v[2] / l]
-        };
-        let t1 = [0.0, 1.0, 0.0]; // perpendicular to vh, which lies in the x-z plane
-        let t2 = [vh[1] * t1[2] - vh[2] * t1[1], vh[2] * t1[0] - vh[0] * t1[2], vh[0] * t1[1] - vh[1] * t1[0]];
+        let wi = DVec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
+        let vh = DVec3::new(alpha * wi.x, alpha * wi.y, wi.z).normalize();
+        let t1 = DVec3::Y; // perpendicular to vh, which lies in the x-z plane
+        let t2 = vh.cross(t1);
         let n = 400;
         let mut sum = 0.0;
         for a in 0..n {
@@ -140,14 +136,12 @@ mod tests {
                 let (u1, u2) = ((a as f64 + 0.5) / n as f64, (b as f64 + 0.5) / n as f64);
                 let (r, phi) = (u1.sqrt(), 2.0 * std::f64::consts::PI * u2);
                 let p1 = r * phi.cos();
-                let s = 0.5 * (1.0 + vh[2]);
+                let s = 0.5 * (1.0 + vh.z);
                 let p2 = (1.0 - s) * (1.0 - p1 * p1).sqrt() + s * r * phi.sin();
                 let p3 = (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
-                let h: Vec<f64> = (0..3).map(|k| p1 * t1[k] + p2 * t2[k] + p3 * vh[k]).collect();
-                let m = [alpha * h[0], alpha * h[1], h[2].max(1e-9)];
-                let l = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
-                let cos = (wi[0] * m[0] + wi[1] * m[1] + wi[2] * m[2]) / l;
-                sum += 1.0 - dielectric(cos, 1.0, eta);
+                let h = p1 * t1 + p2 * t2 + p3 * vh;
+                let m = DVec3::new(alpha * h.x, alpha * h.y, h.z.max(1e-9)).normalize();
+                sum += 1.0 - dielectric(wi.dot(m), 1.0, eta);
             }
         }
         sum / (n * n) as f64
@@ -171,5 +165,17 @@ mod tests {
         let smooth = 1.0 - dielectric(0.1, 1.0, eta);
         let truth = rough_transmission(0.1, 0.05, eta);
         assert!(smooth / truth < 0.86, "alpha 0.05, cos 0.1: smooth {smooth:.4}, visible normals {truth:.4}");
+    }
+
+    /// `sss_entry` in the shaders takes the same constants.
+    #[test]
+    fn the_shaders_rough_entry_has_these_constants() {
+        let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/glsl/common/sss.glsl")).unwrap();
+        let constant = |name: &str| -> f64 {
+            let line = src.lines().find(|l| l.starts_with(&format!("const float {name} ="))).expect(name);
+            line.split('=').nth(1).unwrap().trim().trim_end_matches(';').parse().unwrap()
+        };
+        assert_eq!(constant("ROUGH_ENTRY_SPREAD"), ROUGH_ENTRY_SPREAD);
+        assert_eq!(constant("ROUGH_ENTRY_MAX_ALPHA"), ROUGH_ENTRY_MAX_ALPHA);
     }
 }
