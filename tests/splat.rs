@@ -447,10 +447,10 @@ fn a_coarse_cluster_threshold_draws_far_fewer_splats() {
 /// bust's face (192 x 256; most of the bust is off screen) both techniques render the same image
 /// with and without the culling, and draw under 0.6 of the splats (measured: 0.50 flat, 0.48
 /// hierarchical). "The same" is to one unit in the last place of the half-float HDR target
-/// (2^(e - 10) for a value in [2^e, 2^(e + 1))): the cut emits splats through atomic counters, so under load their
-/// order changes, and the fp32 sum's rounding can tip the final rounding to half float (measured
-/// under load: 4 of 196,608 values of flat splatting, each by one such unit). Culling at a fifth
-/// of the reach leaves edges of 10 %.
+/// (2^(e - 10) for a value in [2^e, 2^(e + 1))): the cut emits splats through atomic counters,
+/// so under load their order changes, and the fp32 sum's rounding can tip the final rounding to
+/// half float (measured under load: 4 of 196,608 values of flat splatting, each by one such
+/// unit). Culling at a fifth of the reach leaves edges of 10 %.
 #[test]
 fn splats_out_of_view_are_not_drawn_and_change_nothing() {
     let scene = marble_face();
