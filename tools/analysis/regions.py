@@ -1,5 +1,6 @@
-# Usage: .venv/bin/python tools/analysis/regions.py ref/SCENE/scene.xml ref/SCENE/report
-# (an exported scene and its `lucent compare` report; the first light must be directional).
+# Usage: .venv/bin/python tools/analysis/regions.py ref/SCENE/scene.xml ref/SCENE/report [r|g|b]
+# (an exported scene and its `lucent compare` report; the first light must be directional;
+# energy is the mean over R, G, B, or the one channel given).
 # Splits an image into regions by the surface's relation to the (first, directional) light, with
 # Mitsuba ray casts on the exported scene, and reports each region's share of the reference's
 # energy and each technique's ratio to the reference there, and its share of the total deficit.
@@ -8,6 +9,10 @@ import numpy as np, mitsuba as mi, drjit as dr
 sys.path.insert(0, os.path.dirname(__file__))
 from camera_rays import first_hits, SS as ss
 xml, rep = sys.argv[1], sys.argv[2]
+channel = sys.argv[3] if len(sys.argv) > 3 else None
+if channel not in (None, 'r', 'g', 'b'):
+    sys.exit(f'regions.py: the channel is r, g or b, not {channel!r}')
+energy = (lambda a: a[..., :3].mean(-1)) if channel is None else (lambda a: a[..., 'rgb'.index(channel)])
 sc, si, ray, W, H, valid, n, tl = first_hits(xml)
 u = np.zeros(len(valid))
 tl = mi.Vector3f(tl)
@@ -25,12 +30,12 @@ cls[valid & (ndl <= 0) & (thick >= 10)] = 4
 names = ['lit (n.l > 0.2)', 'terminator (0 < n.l < 0.2)', 'cast shadow', 'facing away, < 10 mm thick', 'facing away, thick']
 frac = [(cls == c).reshape(H*ss, W*ss).reshape(H, ss, W, ss).mean((1, 3)) for c in range(5)]
 ld = lambda f: np.array(mi.Bitmap(f))
-a4 = ld(f'{rep}/reference.exr'); ref = a4[..., :3].mean(-1)
+a4 = ld(f'{rep}/reference.exr'); ref = energy(a4)
 cov = None
 tot = ref.sum()
-print(f'{rep}: regions by pixel coverage; energy = mean over RGB')
+print(f'{rep}: regions by pixel coverage; energy = ' + ('mean over RGB' if channel is None else f'channel {channel}'))
 techs = [t for t in ['baseline', 'tsd', 'tsd-tsm', 'tsm', 'splat', 'splat-hier'] if __import__('os').path.exists(f'{rep}/{t}.exr')]
-imgs = {t: ld(f'{rep}/{t}.exr')[..., :3].mean(-1) for t in techs}
+imgs = {t: energy(ld(f'{rep}/{t}.exr')) for t in techs}
 print('%-28s %6s %6s ' % ('region', 'pixels', 'ref E') + ' '.join('%10s' % t for t in techs))
 for c in range(5):
     m = frac[c]; e = (ref * m).sum()
