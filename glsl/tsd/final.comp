@@ -20,10 +20,11 @@ layout(set = 0, binding = 0) uniform sampler2D irradiance;  // the dilated irrad
 layout(set = 0, binding = 1) uniform sampler2D levels[MAX_GAUSSIANS];  // blurred levels (others: unused)
 layout(set = 0, binding = 2) uniform sampler2D stretch;  // mm per texel at the largest resolution
 layout(set = 0, binding = 3) uniform usampler2D foreign_distance;
-// A storage buffer, not a uniform block: lavapipe (Mesa 22.3) inlines small uniform blocks into
-// compute shaders and kept a new variant of this one every frame (about 600 KiB of host memory
-// per frame, whatever the map size).
-layout(set = 0, binding = 4, std430) readonly buffer TsdBlock {
+// A uniform block, and no value of it decides a branch: lavapipe (Mesa 22.3) inlines the uniform
+// values that branches read into compute shaders and kept a new variant of this one every frame
+// (about 600 KiB of host memory per frame; tests/soak.rs). As a storage buffer, each of the
+// weights' loads was a per-invocation gather there: 60 % of this pass on skin.toml.
+layout(set = 0, binding = 4, std140) uniform TsdBlock {
     TsdParams tsd;
 };
 layout(set = 0, binding = 5, rgba16f) uniform writeonly image2D dst;
@@ -33,16 +34,22 @@ layout(set = 0, binding = 6, std430) readonly buffer Tiles {
 #ifdef TSM
 layout(set = 0, binding = 7) uniform sampler2D back;  // uv_back, weight, coverage (dilated)
 #endif
+// Specialisation constants (passes.rs, FastPipelines::final_for): the branches on them fold
+// away, where lavapipe would run both sides of a branch on a push constant. They are read
+// through variables, so that no specialisation-constant expression reaches the SPIR-V (the
+// reflection in src/vk cannot evaluate those); the driver folds them all the same.
+layout(constant_id = 0) const int LEVELS = MAX_GAUSSIANS;  // the set's Gaussian count
+layout(constant_id = 1) const uint NARROW_MASK = 0u;       // bit i: Gaussian i is narrow (a prefix)
 layout(push_constant) uniform Push {
     uint tile_offset;
-    uint narrow_mask;      // bit i: Gaussian i is narrow (a prefix of the set)
     uint thickness_level;
     float class_scale;     // this class's texel / largest-resolution texel
     float uniform_mm_per_texel;  // > 0: instead of the stretch map (no stretch correction)
 } pc;
 
 bool is_narrow(int i) {
-    return ((pc.narrow_mask >> uint(i)) & 1u) != 0u;
+    uint mask = NARROW_MASK;
+    return ((mask >> uint(i)) & 1u) != 0u;
 }
 
 void main() {
@@ -60,7 +67,7 @@ void main() {
     vec4 r0[3];
     vec4 r1[3];
     vec4 r2[3];
-    if (pc.narrow_mask != 0u) {
+    if (is_narrow(0)) {  // narrow levels are a prefix
         for (int x = 0; x < 3; x++) {
             r0[x] = texelFetch(irradiance, clamp(p + ivec2(x - 1, -1), ivec2(0), size - 1), 0);
             r1[x] = texelFetch(irradiance, clamp(p + ivec2(x - 1, 0), ivec2(0), size - 1), 0);
@@ -68,7 +75,7 @@ void main() {
         }
     }
     float safe = float(texelFetch(foreign_distance, p, 0).r);
-    int k = int(tsd.params.x);
+    int k = LEVELS;
     vec4 lv[MAX_GAUSSIANS];
 #define LEVEL(i)                                                                                   \
     if (i < k) {                                                                                   \

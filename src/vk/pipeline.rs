@@ -311,18 +311,32 @@ impl Pipeline {
 
     /// A compute pipeline; its layout comes from the shader.
     pub fn compute(ctx: &Arc<Context>, spv: &[u8], name: &str) -> VkResult<Pipeline> {
+        Pipeline::compute_specialized(ctx, spv, name, &[])
+    }
+
+    /// A compute pipeline whose shader's specialisation constants `constant_id = i` take
+    /// `constants[i]` (32-bit each: int, uint, or a float's bits); the others keep their
+    /// defaults. The driver folds them like literals (branches on them vanish).
+    pub fn compute_specialized(ctx: &Arc<Context>, spv: &[u8], name: &str, constants: &[u32]) -> VkResult<Pipeline> {
         let layout = Arc::new(PipelineLayout::reflected(
             ctx,
             &[(Stages::COMPUTE, spv, "compute shader")],
             &format!("{name}.layout"),
         )?);
         let cs = ShaderModule::new(ctx, spv)?;
+        let entries: Vec<vk::SpecializationMapEntry> = (0..constants.len() as u32)
+            .map(|i| vk::SpecializationMapEntry { constant_id: i, offset: 4 * i, size: 4 })
+            .collect();
+        let data: &[u8] = bytemuck::cast_slice(constants);
+        let specialization = vk::SpecializationInfo::default().map_entries(&entries).data(data);
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(cs.raw)
-            .name(c"main");
+            .name(c"main")
+            .specialization_info(&specialization);
         let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw);
-        // SAFETY: as above.
+        // SAFETY: the module, the layout and the specialisation entries and data that `info`
+        // references live until the call returns.
         let raw = unsafe { ctx.device.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) }
             .map_err(|(_, result)| VkError::Call { call: "vkCreateComputePipelines", result })?[0];
         ctx.set_name(raw, name);

@@ -20,7 +20,7 @@ use super::passes::{
     GBufferPass, IrradianceIo, IrradiancePass, MapIo, MapOp, MapPass, TiledIo, TsdPipelines, UvIo, UvRasterPass,
     BACK_FORMAT, GBUFFER_FORMATS, SHADOW_FORMAT,
 };
-use super::plan::{self, AtlasStats, ClassPlan, LevelKind};
+use super::plan::{self, AtlasStats, ClassPlan};
 use super::visibility::{self, Culling, ListKind, VisibilityTargets};
 use super::TsdSettings;
 use crate::render::gpu_scene::{upload_image, GpuMaterial};
@@ -457,15 +457,13 @@ impl AdaptiveMaps {
                 cx.runner.run(cx.rec, &pass, &io)?;
             }
         }
-        let narrow_mask =
-            (0..p.levels.len()).filter(|&k| p.levels[k] == LevelKind::Narrow).fold(0u32, |m, k| m | (1 << k));
         let levels = m.levels_or_irradiance();
         let fp = FinalPass {
             pipelines,
             object: o,
+            shape: p.final_shape(),
             push: FinalPush {
                 tile_offset: 0,
-                narrow_mask,
                 thickness_level: p.thickness_level as u32,
                 class_scale: scale(0),
                 uniform_mm_per_texel: self.uniform_mm_per_texel(),
@@ -483,6 +481,11 @@ impl AdaptiveMaps {
             samplers: cx.samplers,
         };
         cx.runner.run(cx.rec, &fp, &io)
+    }
+
+    /// The final pass's plan shapes of the size classes (`ClassPlan::final_shape`).
+    pub fn final_shapes(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        self.classes.iter().map(|c| c.plan.final_shape())
     }
 
     /// Per Gaussian, what the per-pixel translucency term reads at the back point, of the last

@@ -147,9 +147,10 @@ impl TsdTechnique {
                 let b = setup.gpu.bounds_of(&[s.object]);
                 v.push(AdaptiveMaps::new(setup.ctx, setup.upload, s, obj, &o.tsd, texture_space, b)?);
             }
+            let shapes: Vec<(u32, u32)> = v.iter().flat_map(|m| m.final_shapes()).collect();
             Objects::Optimised(Box::new(Optimised {
                 maps: v,
-                pipelines: FastPipelines::new(setup.ctx, translucency, texture_space)?,
+                pipelines: FastPipelines::new(setup.ctx, translucency, texture_space, &shapes)?,
                 visibility: None,
                 width_scale: o.subsurface.width_scale,
             }))

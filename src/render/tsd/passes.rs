@@ -20,7 +20,7 @@ use crate::render::shading::{Samplers, ShadingInputs};
 use crate::render::technique::PassContext;
 use crate::vk::{
     raw, shaders, Bind, Buffer, Context, Descriptor, GraphicsDesc, Image, Pipeline, Recorder, Sampler, Stages, Usage,
-    VkResult,
+    VkError, VkResult,
 };
 
 /// Pipelines shared by every object's TSD passes.
@@ -285,7 +285,9 @@ pub struct FastPipelines {
     pub gbuffer: Pipeline,
     pub irradiance: Pipeline,
     pub chain: Pipeline,
-    pub final_pass: Pipeline,
+    /// The final pass per blur plan shape: (Gaussian count, narrow mask) as specialisation
+    /// constants (final.comp), one pipeline for each shape an object's size class has.
+    finals: Vec<((u32, u32), Pipeline)>,
     pub visibility: Pipeline,
     pub scatter: Pipeline,
     pub distance: Pipeline,
@@ -303,7 +305,14 @@ impl FastPipelines {
     /// `translucency`: tsd+tsm, whose scatter also marks the back points' cells;
     /// `texture_space`: its translucency term in texture space (inputs in the irradiance pass,
     /// the transmitted term in the final pass).
-    pub fn new(ctx: &Arc<Context>, translucency: bool, texture_space: bool) -> VkResult<Self> {
+    /// `final_shapes`: the (Gaussian count, narrow mask) of every size class of every object
+    /// (`ClassPlan::final_shape`).
+    pub fn new(
+        ctx: &Arc<Context>,
+        translucency: bool,
+        texture_space: bool,
+        final_shapes: &[(u32, u32)],
+    ) -> VkResult<Self> {
         let gbuffer = uv_pipeline_into(
             ctx,
             "tsd_gbuffer.pipeline",
@@ -341,16 +350,34 @@ impl FastPipelines {
             (shaders::TSD_IRRADIANCE_COMP, shaders::TSD_FINAL_COMP)
         };
         let scatter = if translucency { shaders::TSD_CULL_SCATTER_TSM_COMP } else { shaders::TSD_CULL_SCATTER_COMP };
+        let mut finals: Vec<((u32, u32), Pipeline)> = Vec::new();
+        for &shape in final_shapes {
+            if !finals.iter().any(|(s, _)| *s == shape) {
+                let name = format!("tsd_final[{}, {:#x}].pipeline", shape.0, shape.1);
+                finals.push((shape, Pipeline::compute_specialized(ctx, final_spv, &name, &[shape.0, shape.1])?));
+            }
+        }
         Ok(FastPipelines {
             gbuffer,
             irradiance: Pipeline::compute(ctx, irradiance, "tsd_irradiance_tiled.pipeline")?,
             chain: Pipeline::compute(ctx, shaders::TSD_CHAIN_COMP, "tsd_chain.pipeline")?,
-            final_pass: Pipeline::compute(ctx, final_spv, "tsd_final.pipeline")?,
+            finals,
             visibility,
             scatter: Pipeline::compute(ctx, scatter, "tsd_cull_scatter.pipeline")?,
             distance: Pipeline::compute(ctx, shaders::TSD_CULL_DISTANCE_COMP, "tsd_cull_distance.pipeline")?,
             lists: Pipeline::compute(ctx, shaders::TSD_CULL_LISTS_COMP, "tsd_cull_lists.pipeline")?,
         })
+    }
+}
+
+impl FastPipelines {
+    /// The final pass of a plan shape given to `new`.
+    pub fn final_for(&self, shape: (u32, u32)) -> VkResult<&Pipeline> {
+        self.finals
+            .iter()
+            .find(|(s, _)| *s == shape)
+            .map(|(_, p)| p)
+            .ok_or_else(|| VkError::Other(format!("no final pipeline for the blur plan shape {shape:?}")))
     }
 }
 
@@ -581,7 +608,6 @@ impl Pass for ChainPass<'_> {
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FinalPush {
     pub tile_offset: u32,
-    pub narrow_mask: u32,
     pub thickness_level: u32,
     pub class_scale: f32,
     /// As `ChainPush::uniform_mm_per_texel`.
@@ -607,6 +633,8 @@ pub struct FinalIo<'a> {
 pub struct FinalPass<'p> {
     pub pipelines: &'p FastPipelines,
     pub object: usize,
+    /// The class plan's `ClassPlan::final_shape`.
+    pub shape: (u32, u32),
     pub push: FinalPush,
 }
 
@@ -620,7 +648,7 @@ impl Pass for FinalPass<'_> {
             Access::read(io.irradiance, Usage::SAMPLED_COMPUTE),
             Access::read(io.stretch, Usage::SAMPLED_COMPUTE),
             Access::read(io.foreign_distance, Usage::SAMPLED_COMPUTE),
-            Access::read(io.uniforms, Usage::STORAGE_READ_COMPUTE),
+            Access::read(io.uniforms, Usage::Uniform(Stages::COMPUTE)),
             Access::modify(io.dst, Usage::STORAGE_WRITE_COMPUTE),
         ];
         for l in &io.levels {
@@ -635,7 +663,7 @@ impl Pass for FinalPass<'_> {
         v
     }
     fn record(&self, rec: &mut Recorder, io: &FinalIo) -> VkResult<()> {
-        let p = &self.pipelines.final_pass;
+        let p = self.pipelines.final_for(self.shape)?;
         let (linear, nearest) = (&io.samplers.linear, &io.samplers.nearest);
         let mut levels: Vec<(&Image, &Sampler)> = io.levels.iter().map(|l| (*l, linear)).collect();
         while levels.len() < MAX_GAUSSIANS {
@@ -646,7 +674,7 @@ impl Pass for FinalPass<'_> {
             Bind::new("levels", Descriptor::SampledArray(levels)),
             Bind::new("stretch", Descriptor::Sampled(io.stretch, linear)),
             Bind::new("foreign_distance", Descriptor::Sampled(io.foreign_distance, nearest)),
-            Bind::new("TsdBlock", Descriptor::Storage(io.uniforms)),
+            Bind::new("TsdBlock", Descriptor::Uniform(io.uniforms)),
             Bind::new("dst", Descriptor::StorageImage(io.dst)),
             Bind::new("Tiles", Descriptor::Storage(io.list.tiles)),
         ];

@@ -210,6 +210,13 @@ impl ClassPlan {
         ClassPlan { res, levels, thickness_level, level_margin, temp_margin, dilate_margin, irradiance_margin }
     }
 
+    /// What the final pass is specialised for: the Gaussian count and the narrow levels' mask
+    /// (bit k: level k is narrow).
+    pub fn final_shape(&self) -> (u32, u32) {
+        let narrow = (0..self.levels.len()).filter(|&k| self.levels[k] == LevelKind::Narrow);
+        (self.levels.len() as u32, narrow.fold(0u32, |m, k| m | (1 << k)))
+    }
+
     /// The blurred (full and coarse) levels' indices.
     pub fn wide(&self) -> impl Iterator<Item = usize> + '_ {
         (0..self.levels.len()).filter(|&k| self.levels[k] != LevelKind::Narrow)
@@ -319,6 +326,7 @@ mod tests {
         assert_eq!(&p.levels[..2], &[LevelKind::Narrow, LevelKind::Narrow], "{p:?}");
         assert_eq!(p.levels[2], LevelKind::Full, "0.43 mm on 0.7 mm texels stays at full resolution");
         assert_eq!(p.thickness_level, 2);
+        assert_eq!(p.final_shape(), (6, 0b11), "the final pass is specialised for 6 levels, 0 and 1 narrow");
         assert!(p.from_irradiance(2) && p.from_irradiance(3) && !p.from_irradiance(4), "{p:?}");
         let shifts: Vec<u32> = p.wide().map(|k| p.shift(k)).collect();
         assert!(shifts.windows(2).all(|w| w[0] <= w[1]), "{shifts:?}");
