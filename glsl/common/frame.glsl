@@ -26,6 +26,24 @@ layout(set = 0, binding = 0, std140) uniform FrameUniforms {
     Light lights[MAX_LIGHTS];
 } frame;
 
+// The light count. Compute passes that loop over the lights define LIGHT_COUNT_CONSTANT and take
+// it as specialisation constant 0 (tsd/passes.rs, FastPipelines): lavapipe then unrolls their
+// loops to the scene's lights, where it ran all MAX_LIGHTS iterations' code, masked off (a third
+// of the TSD irradiance pass with two lights). It is read through a variable, so that no
+// specialisation-constant expression reaches the SPIR-V (src/vk's reflection cannot evaluate
+// those); the driver folds it all the same.
+#ifdef LIGHT_COUNT_CONSTANT
+layout(constant_id = 0) const int LIGHT_COUNT = MAX_LIGHTS;
+#endif
+int light_count() {
+#ifdef LIGHT_COUNT_CONSTANT
+    int count = LIGHT_COUNT;
+    return count;
+#else
+    return int(frame.camera_position.w);
+#endif
+}
+
 // Whether the sphere of radius r (mm) around p lies wholly outside the camera's view: beyond one
 // of the frustum's side planes or behind its near plane (Vulkan clip depth 0..w). The planes are
 // the rows of view_proj combined (Gribb and Hartmann), scaled to mm by their normals' length.

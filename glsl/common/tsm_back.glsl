@@ -18,7 +18,7 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out 
     best_d = 1e30;
     best_uv = vec2(0.0);
     best_graze = 0.0;
-    int count = int(frame.camera_position.w);
+    int count = light_count();
     for (int i = 0; i < count; i++) {
         if (frame.lights[i].shadow_params.w < 0.5) {
             continue;

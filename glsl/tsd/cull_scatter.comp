@@ -7,6 +7,7 @@
 // light-facing surface behind them in each light's translucent shadow map).
 layout(local_size_x = 8, local_size_y = 8) in;
 #ifdef TSM
+#define LIGHT_COUNT_CONSTANT
 #include "frame.glsl"
 #include "tsm.glsl"
 layout(set = 0, binding = 3) uniform sampler2D gbuffer_world;
@@ -54,7 +55,7 @@ void main() {
     mark_footprint(g.xy, fp.xy, fp.zw);
 #ifdef TSM
     vec3 world = texelFetch(gbuffer_world, p, 0).xyz;
-    int count = int(frame.camera_position.w);
+    int count = light_count();
     for (int i = 0; i < count; i++) {
         if (frame.lights[i].shadow_params.w < 0.5) {
             continue;

@@ -13,6 +13,7 @@
 #define MATERIAL_PUSH_ONLY
 #define SHADOW_GATHER
 layout(local_size_x = 8, local_size_y = 8) in;
+#define LIGHT_COUNT_CONSTANT
 #include "frame.glsl"
 
 layout(set = 0, binding = 5) uniform sampler2DShadow shadow_maps[MAX_LIGHTS];
@@ -71,7 +72,7 @@ void main() {
     float spec_scale = normal_spec.w;
     vec3 e_total = frame.ambient.rgb * PI;
     vec4 shadow = vec4(0.0);
-    int count = int(frame.camera_position.w);
+    int count = light_count();
     // Unrolled: every shadow map is indexed by a constant (lights.glsl, SHADOW_GATHER).
     [[unroll]] for (int i = 0; i < MAX_LIGHTS; i++) {
         if (i >= count) {

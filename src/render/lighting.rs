@@ -24,6 +24,12 @@ pub struct Lighting {
     scene_lights: Vec<Light>,
 }
 
+/// The lights the frame uniforms hold (the first MAX_LIGHTS of the scene's); fixed for a
+/// renderer (`Lighting::set_lights` keeps the rig), so passes may be specialised for it.
+pub fn frame_light_count(scene: &Scene) -> usize {
+    scene.lights.len().min(MAX_LIGHTS)
+}
+
 impl Lighting {
     pub fn new(ctx: &Arc<Context>, scene: &Scene, gpu: &GpuScene) -> VkResult<Self> {
         let (centre, radius) = gpu.bounds;
@@ -43,7 +49,7 @@ impl Lighting {
             shadows,
             dummy: dummy_shadow(ctx)?,
             lights: gpu_lights,
-            count: scene.lights.len().min(MAX_LIGHTS),
+            count: frame_light_count(scene),
             bounds: (centre, radius),
             scene_lights: scene.lights.clone(),
         })

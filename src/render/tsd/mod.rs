@@ -32,6 +32,7 @@ use glam::Mat4;
 use super::gpu_scene::GpuMaterial;
 use super::gpu_types::{FrameUniforms, SurfacePush, MAX_GAUSSIANS};
 use super::graph::Access;
+use super::lighting::frame_light_count;
 use super::lightview::LightViewMaps;
 use super::passes::surface::camera_pipeline;
 use super::shading::{Samplers, ShadingInputs};
@@ -148,9 +149,10 @@ impl TsdTechnique {
                 v.push(AdaptiveMaps::new(setup.ctx, setup.upload, s, obj, &o.tsd, texture_space, b)?);
             }
             let shapes: Vec<(u32, u32)> = v.iter().flat_map(|m| m.final_shapes()).collect();
+            let light_count = frame_light_count(setup.scene) as u32;
             Objects::Optimised(Box::new(Optimised {
                 maps: v,
-                pipelines: FastPipelines::new(setup.ctx, translucency, texture_space, &shapes)?,
+                pipelines: FastPipelines::new(setup.ctx, translucency, texture_space, &shapes, light_count)?,
                 visibility: None,
                 width_scale: o.subsurface.width_scale,
             }))

@@ -306,12 +306,14 @@ impl FastPipelines {
     /// `texture_space`: its translucency term in texture space (inputs in the irradiance pass,
     /// the transmitted term in the final pass).
     /// `final_shapes`: the (Gaussian count, narrow mask) of every size class of every object
-    /// (`ClassPlan::final_shape`).
+    /// (`ClassPlan::final_shape`); `lights`: the frame's light count (frame.glsl, light_count),
+    /// which the passes that loop over the lights are specialised for.
     pub fn new(
         ctx: &Arc<Context>,
         translucency: bool,
         texture_space: bool,
         final_shapes: &[(u32, u32)],
+        lights: u32,
     ) -> VkResult<Self> {
         let gbuffer = uv_pipeline_into(
             ctx,
@@ -359,11 +361,11 @@ impl FastPipelines {
         }
         Ok(FastPipelines {
             gbuffer,
-            irradiance: Pipeline::compute(ctx, irradiance, "tsd_irradiance_tiled.pipeline")?,
+            irradiance: Pipeline::compute_specialized(ctx, irradiance, "tsd_irradiance_tiled.pipeline", &[lights])?,
             chain: Pipeline::compute(ctx, shaders::TSD_CHAIN_COMP, "tsd_chain.pipeline")?,
             finals,
             visibility,
-            scatter: Pipeline::compute(ctx, scatter, "tsd_cull_scatter.pipeline")?,
+            scatter: Pipeline::compute_specialized(ctx, scatter, "tsd_cull_scatter.pipeline", &[lights])?,
             distance: Pipeline::compute(ctx, shaders::TSD_CULL_DISTANCE_COMP, "tsd_cull_distance.pipeline")?,
             lists: Pipeline::compute(ctx, shaders::TSD_CULL_LISTS_COMP, "tsd_cull_lists.pipeline")?,
         })
