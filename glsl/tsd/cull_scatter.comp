@@ -1,10 +1,14 @@
 #version 450
 // Marks the cells of one object's visibility grid (CELL_TEXELS^2 texels of its largest map
 // each) that the camera sees, from the visibility pre-pass: those under each pixel's map
-// footprint (the camera passes' pixels between this pass's land there; for the back points, the
-// front pixel's footprint stands in for the back's). TSM (cull_scatter_tsm.comp): also
-// the cells of the back points that the translucency term reads for the seen points (the
-// light-facing surface behind them in each light's translucent shadow map).
+// footprint (the camera passes' pixels between this pass's land there).
+// TSM (cull_scatter_tsm.comp, a pass of its own after this one): the cells of the back points
+// that the translucency term reads for the seen points (the light-facing surface behind them in
+// each light's translucent shadow map), with the front pixel's footprint standing in for the
+// back's. It runs on 2x2 blocks of pre-pass pixels, one pixel of the block on the object
+// standing for it: on lavapipe a branch costs about as much where every invocation skips it,
+// and over every pixel this part took three times the front's (skin.toml, 1280x720: 43 of the
+// scatter's 54 ms, 16 ms on the blocks).
 layout(local_size_x = 8, local_size_y = 8) in;
 #ifdef TSM
 #define LIGHT_COUNT_CONSTANT
@@ -41,6 +45,7 @@ void mark_footprint(vec2 t, vec2 dx, vec2 dy) {
     }
 }
 
+#ifndef TSM
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     ivec2 size = textureSize(gbuffer_map, 0);
@@ -53,7 +58,25 @@ void main() {
     }
     vec4 fp = texelFetch(gbuffer_footprint, p, 0);
     mark_footprint(g.xy, fp.xy, fp.zw);
-#ifdef TSM
+}
+#else
+void main() {
+    ivec2 size = textureSize(gbuffer_map, 0);
+    ivec2 p = ivec2(-1);
+    for (int j = 0; j < 4; j++) {
+        ivec2 q = 2 * ivec2(gl_GlobalInvocationID.xy) + ivec2(j & 1, j >> 1);
+        if (p.x < 0 && q.x < size.x && q.y < size.y && uint(texelFetch(gbuffer_map, q, 0).z + 0.5) == pc.object + 1u) {
+            p = q;
+        }
+    }
+    if (p.x < 0) {
+        return;
+    }
+    // The footprint spans a pixel round p along each axis, and the blocks are two pixels
+    // apart: where the back points follow the front's map linearly, the blocks' footprints
+    // tile what every pixel's would cover (on the skin and marble scenes the images are the
+    // same as with every pixel's back point marked).
+    vec4 fp = texelFetch(gbuffer_footprint, p, 0);
     vec3 world = texelFetch(gbuffer_world, p, 0).xyz;
     int count = light_count();
     for (int i = 0; i < count; i++) {
@@ -77,5 +100,5 @@ void main() {
             mark_footprint(uo.xy, fp.xy, fp.zw);
         }
     }
-#endif
 }
+#endif

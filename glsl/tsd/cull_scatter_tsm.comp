@@ -1,2 +1,2 @@
 // variant-of: cull_scatter.comp TSM
-// Seen cells and the back points the translucency term reads for them.
+// The cells of the back points the translucency term reads for the seen points.

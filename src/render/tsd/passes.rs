@@ -290,6 +290,8 @@ pub struct FastPipelines {
     finals: Vec<((u32, u32), Pipeline)>,
     pub visibility: Pipeline,
     pub scatter: Pipeline,
+    /// tsd+tsm: the back points' cells (cull_scatter_tsm.comp, on 2x2 pixel blocks).
+    pub scatter_back: Option<Pipeline>,
     pub distance: Pipeline,
     pub lists: Pipeline,
 }
@@ -302,7 +304,7 @@ pub const GBUFFER_FORMATS: [raw::Format; 3] =
 pub const SHADOW_FORMAT: raw::Format = raw::Format::R8G8B8A8_UNORM;
 
 impl FastPipelines {
-    /// `translucency`: tsd+tsm, whose scatter also marks the back points' cells;
+    /// `translucency`: tsd+tsm, whose culling also marks the back points' cells;
     /// `texture_space`: its translucency term in texture space (inputs in the irradiance pass,
     /// the transmitted term in the final pass).
     /// `final_shapes`: the (Gaussian count, narrow mask) of every size class of every object
@@ -351,7 +353,12 @@ impl FastPipelines {
         } else {
             (shaders::TSD_IRRADIANCE_COMP, shaders::TSD_FINAL_COMP)
         };
-        let scatter = if translucency { shaders::TSD_CULL_SCATTER_TSM_COMP } else { shaders::TSD_CULL_SCATTER_COMP };
+        let scatter_back = if translucency {
+            let spv = shaders::TSD_CULL_SCATTER_TSM_COMP;
+            Some(Pipeline::compute_specialized(ctx, spv, "tsd_cull_scatter_back.pipeline", &[lights])?)
+        } else {
+            None
+        };
         let mut finals: Vec<((u32, u32), Pipeline)> = Vec::new();
         for &shape in final_shapes {
             if !finals.iter().any(|(s, _)| *s == shape) {
@@ -365,7 +372,8 @@ impl FastPipelines {
             chain: Pipeline::compute(ctx, shaders::TSD_CHAIN_COMP, "tsd_chain.pipeline")?,
             finals,
             visibility,
-            scatter: Pipeline::compute_specialized(ctx, scatter, "tsd_cull_scatter.pipeline", &[lights])?,
+            scatter: Pipeline::compute(ctx, shaders::TSD_CULL_SCATTER_COMP, "tsd_cull_scatter.pipeline")?,
+            scatter_back,
             distance: Pipeline::compute(ctx, shaders::TSD_CULL_DISTANCE_COMP, "tsd_cull_distance.pipeline")?,
             lists: Pipeline::compute(ctx, shaders::TSD_CULL_LISTS_COMP, "tsd_cull_lists.pipeline")?,
         })

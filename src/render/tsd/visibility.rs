@@ -25,7 +25,8 @@ use crate::render::passes::output::host_reads;
 use crate::render::shading::{Samplers, ShadingInputs};
 use crate::render::technique::PassContext;
 use crate::vk::{
-    raw, Bind, Buffer, Context, Descriptor, Frame, Image, ImageDesc, MemoryLocation, Recorder, Stages, Usage, VkResult,
+    raw, Bind, Buffer, Context, Descriptor, Frame, Image, ImageDesc, MemoryLocation, Recorder, Stages, Usage, VkError,
+    VkResult,
 };
 
 /// The visibility pre-pass renders at 1/VIS_FACTOR of the camera passes' size per axis. At 2
@@ -352,7 +353,9 @@ impl Culling {
             samplers: cx.samplers,
         };
         use CullStep::*;
-        for step in [Reset, Scatter, DistanceX, DistanceY, Lists, Stats] {
+        let back = translucency.is_some().then_some(ScatterBack);
+        let steps = [Some(Reset), Some(Scatter), back, Some(DistanceX), Some(DistanceY), Some(Lists), Some(Stats)];
+        for step in steps.into_iter().flatten() {
             cx.runner.run(cx.rec, &CullPass { pipelines, step, object }, &io)?;
         }
         cx.runner.prepare(cx.rec, "tsd.cull.stats.host", &host_reads(&[&self.stats]))
@@ -371,6 +374,8 @@ impl Culling {
 enum CullStep {
     Reset,
     Scatter,
+    /// tsd+tsm: the back points' cells.
+    ScatterBack,
     DistanceX,
     DistanceY,
     Lists,
@@ -402,6 +407,7 @@ impl Pass for CullPass<'_> {
         let what = match self.step {
             CullStep::Reset => "reset",
             CullStep::Scatter => "scatter",
+            CullStep::ScatterBack => "scatter_back",
             CullStep::DistanceX => "distance.x",
             CullStep::DistanceY => "distance.y",
             CullStep::Lists => "lists",
@@ -416,13 +422,13 @@ impl Pass for CullPass<'_> {
             CullStep::Reset => {
                 vec![Access::write(&c.cells, Usage::TransferDst), Access::write(&c.args, Usage::TransferDst)]
             }
-            CullStep::Scatter => {
+            CullStep::Scatter | CullStep::ScatterBack => {
                 let mut v = vec![
                     Access::read(&io.targets.map, Usage::SAMPLED_COMPUTE),
                     Access::read(&io.targets.footprint, Usage::SAMPLED_COMPUTE),
                     Access::modify(&c.cells, Usage::STORAGE_WRITE_COMPUTE),
                 ];
-                if let Some(t) = io.translucency {
+                if let (CullStep::ScatterBack, Some(t)) = (self.step, io.translucency) {
                     v.push(Access::read(io.shading.uniforms, Usage::Uniform(Stages::COMPUTE)));
                     v.push(Access::read(&io.targets.world, Usage::SAMPLED_COMPUTE));
                     let maps = t.slots(|l| Some(&l.uv_object)).into_iter().chain(t.slots(|l| Some(&l.position)));
@@ -470,24 +476,32 @@ impl Pass for CullPass<'_> {
                 words.extend_from_slice(&[0u32; COUNTERS as usize]);
                 rec.update_buffer(&c.args, 0, bytemuck::cast_slice(&words))?;
             }
-            CullStep::Scatter => {
+            CullStep::Scatter | CullStep::ScatterBack => {
                 let mut binds = vec![
                     Bind::new("gbuffer_map", Descriptor::Sampled(&io.targets.map, nearest)),
                     Bind::new("gbuffer_footprint", Descriptor::Sampled(&io.targets.footprint, nearest)),
                     Bind::new("cells", Descriptor::StorageImage(&c.cells)),
                 ];
-                if let Some(t) = io.translucency {
-                    binds.push(Bind::new("frame", Descriptor::Uniform(io.shading.uniforms)));
-                    binds.push(Bind::new("gbuffer_world", Descriptor::Sampled(&io.targets.world, nearest)));
-                    binds.push(t.bind("tsm_uv_object", nearest, |l| Some(&l.uv_object)));
-                    binds.push(t.bind("tsm_position", nearest, |l| Some(&l.position)));
-                }
-                rec.bind_pipeline(&p.scatter);
-                rec.push_descriptors(&p.scatter, &binds)?;
-                let push: [u32; 2] = [io.object as u32, io.sigma_max.to_bits()];
-                rec.push_constants(&p.scatter, bytemuck::cast_slice(&push))?;
                 let e = io.targets.map.extent();
-                rec.dispatch(e.width.div_ceil(8), e.height.div_ceil(8), 1);
+                let (pipeline, groups) = match (self.step, io.translucency, &p.scatter_back) {
+                    (CullStep::ScatterBack, Some(t), Some(back)) => {
+                        binds.push(Bind::new("frame", Descriptor::Uniform(io.shading.uniforms)));
+                        binds.push(Bind::new("gbuffer_world", Descriptor::Sampled(&io.targets.world, nearest)));
+                        binds.push(t.bind("tsm_uv_object", nearest, |l| Some(&l.uv_object)));
+                        binds.push(t.bind("tsm_position", nearest, |l| Some(&l.position)));
+                        // One invocation per 2x2 block of pre-pass pixels.
+                        (back, (e.width.div_ceil(16), e.height.div_ceil(16)))
+                    }
+                    (CullStep::ScatterBack, ..) => {
+                        return Err(VkError::Other("back-point culling without translucent shadow maps".into()))
+                    }
+                    _ => (&p.scatter, (e.width.div_ceil(8), e.height.div_ceil(8))),
+                };
+                rec.bind_pipeline(pipeline);
+                rec.push_descriptors(pipeline, &binds)?;
+                let push: [u32; 2] = [io.object as u32, io.sigma_max.to_bits()];
+                rec.push_constants(pipeline, bytemuck::cast_slice(&push))?;
+                rec.dispatch(groups.0, groups.1, 1);
             }
             CullStep::DistanceX | CullStep::DistanceY => {
                 let (src, dst) = if self.step == CullStep::DistanceX {
