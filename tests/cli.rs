@@ -139,6 +139,25 @@ fn mesh_without_uvs_under_tsd_names_both_fixes() {
     assert_eq!(stderr.lines().filter(|l| !l.trim().is_empty()).count(), 1, "{stderr}");
 }
 
+/// Output names whose extension is not the format written are refused before rendering, with
+/// one line naming the file and the option that writes the other format.
+#[test]
+fn output_names_must_match_their_formats() {
+    for (args, needle) in [
+        (vec!["-o", "tests/output/cli/never.exr"], "--exr FILE.exr"),
+        (vec!["-o", "tests/output/cli/never.png", "--exr", "tests/output/cli/never.png"], "must name a .exr"),
+    ] {
+        let o = lucent().args(["render"]).args(&args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(needle) && stderr.contains("never.") && !stderr.contains("panicked"),
+            "{args:?}: {stderr}"
+        );
+        assert!(!std::path::Path::new("tests/output/cli/never.exr").exists(), "nothing is written");
+    }
+}
+
 /// Bad `--mesh` arguments are one clear error each.
 #[test]
 fn mesh_arguments_are_checked() {

@@ -22,8 +22,28 @@ pub fn render_scene(
     Ok((img, renderer.technique_stats()))
 }
 
+/// `-o` is a tone-mapped PNG and `--exr` the linear image: a name that says otherwise is an
+/// error before anything renders (the image crate would pick the format from the extension and
+/// fail only after the render, with a message about colour types).
+fn check_output_names(args: &RenderArgs) -> Result<()> {
+    let ext = |p: &std::path::Path| p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if ext(&args.output).as_deref() != Some("png") {
+        bail!(
+            "-o {} must name a .png file (the tone-mapped image); for the linear image use --exr FILE.exr",
+            args.output.display()
+        );
+    }
+    if let Some(exr) = &args.exr {
+        if ext(exr).as_deref() != Some("exr") {
+            bail!("--exr {} must name a .exr file (the linear OpenEXR image)", exr.display());
+        }
+    }
+    Ok(())
+}
+
 pub fn run(args: &RenderArgs) -> Result<()> {
     let t0 = Instant::now();
+    check_output_names(args)?;
     let scene = match &args.mesh {
         Some(mesh) => crate::scene::quick::mesh_scene(mesh, &args.material, args.scale)?,
         None => load_scene(args.scene.as_deref(), args.assets.as_deref(), args.technique)?,
