@@ -7,12 +7,6 @@
 // Only pixels of the splat's own object receive it.
 #include "frame.glsl"
 #include "splat.glsl"
-layout(set = 0, binding = 1, std430) readonly buffer Splats {
-    Splat splats[];
-};
-layout(set = 0, binding = 2, std430) readonly buffer Materials {
-    TsdParams materials[];
-};
 layout(set = 0, binding = 3) uniform sampler2D gbuffer;  // xyz: position (mm), w: object + 1
 layout(push_constant) uniform Push {
     float scale;       // this target's pixel size in camera-target pixels (1, or the low factor)
@@ -22,35 +16,34 @@ layout(push_constant) uniform Push {
     uint capacity;
 } pc;
 
-layout(location = 0) flat in uint in_splat;
+// The splat, from splat.vert (which reads the storage buffers once per vertex).
+layout(location = 0) flat in vec4 in_pos_obj;
+layout(location = 1) flat in vec4 in_flux;
+layout(location = 2) flat in int in_count;
+layout(location = 3) flat in vec4 in_gauss[MAX_GAUSSIANS];
 layout(location = 0) out vec4 out_exitance;
 
 const float PI = 3.14159265358979;
 
 void main() {
     vec4 g = texelFetch(gbuffer, ivec2(gl_FragCoord.xy), 0);
-    Splat s = splats[in_splat];
-    if (g.w < 0.5 || abs(g.w - 1.0 - s.flux_obj.a) > 0.25) {
+    if (g.w < 0.5 || abs(g.w - 1.0 - in_pos_obj.w) > 0.25) {
         discard;
     }
-    TsdParams m = materials[uint(s.flux_obj.a)];
-    vec3 d = g.xyz - s.pos_var.xyz;
+    vec3 d = g.xyz - in_pos_obj.xyz;
     float d2 = dot(d, d);
     float spx = (frame.ambient.w * pc.scale) * distance(frame.camera_position.xyz, g.xyz);
     float vpx = 0.25 * spx * spx;
     float cut = log(1.0 / pc.cutoff);
     vec3 r = vec3(0.0);
-    for (int k = 0; k < int(m.params.x); k++) {
-        float w = splat_weight(s, k);
-        if (w <= 0.0) {
-            continue;
-        }
-        float v = max(max(m.weights[k].a + s.pos_var.w, s.misc.x), vpx);
+    for (int k = 0; k < in_count; k++) {
+        vec4 gk = in_gauss[k];
+        float v = max(gk.a, vpx);
         float e = d2 / (2.0 * v);
         if (e > cut) {
             continue;
         }
-        r += w * m.weights[k].rgb * exp(-e) / (2.0 * PI * v * (1.0 - pc.cutoff));
+        r += gk.rgb * exp(-e) / (2.0 * PI * v * (1.0 - pc.cutoff));
     }
-    out_exitance = vec4(r * s.flux_obj.rgb, 0.0);
+    out_exitance = vec4(r * in_flux.rgb, 0.0);
 }

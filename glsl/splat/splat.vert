@@ -18,23 +18,50 @@ layout(push_constant) uniform Push {
     uint capacity;
 } pc;
 
-layout(location = 0) flat out uint out_splat;
+// What the fragments need of the splat, so that they load nothing from the storage buffers (on
+// lavapipe each such load is a gather per fragment): its position and object, its flux, and its
+// Gaussians in order, only those it draws (`out_count` of them).
+layout(location = 0) flat out vec4 out_pos_obj;  // xyz: position (mm); w: object index
+layout(location = 1) flat out vec4 out_flux;     // rgb: flux (W)
+layout(location = 2) flat out int out_count;
+layout(location = 3) flat out vec4 out_gauss[MAX_GAUSSIANS];  // rgb: splat weight x Gaussian weight;
+                                                              // a: variance (mm^2) with the node's
+                                                              // spread and the spacing floor
 
 void main() {
     uint i = uint(gl_InstanceIndex);
-    out_splat = i;
+    out_count = 0;
+    for (int k = 0; k < MAX_GAUSSIANS; k++) {
+        out_gauss[k] = vec4(0.0, 0.0, 0.0, 1.0);
+    }
     if (i >= pc.capacity) {
+        out_pos_obj = vec4(0.0);
+        out_flux = vec4(0.0);
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;
     }
     Splat s = splats[i];
     TsdParams m = materials[uint(s.flux_obj.a)];
+    out_pos_obj = vec4(s.pos_var.xyz, s.flux_obj.a);
+    out_flux = vec4(s.flux_obj.rgb, 0.0);
     vec4 c = frame.view_proj * vec4(s.pos_var.xyz, 1.0);
     float spx = (frame.ambient.w * pc.scale) * max(c.w, 1.0);
     float vmax = 0.0;
+    vec4 drawn[MAX_GAUSSIANS];
+    int n = 0;
     for (int k = 0; k < int(m.params.x); k++) {
-        if (splat_weight(s, k) > 0.0) {
-            vmax = max(vmax, max(max(m.weights[k].a + s.pos_var.w, s.misc.x), 0.25 * spx * spx));
+        float w = splat_weight(s, k);
+        if (w > 0.0) {
+            float v = max(m.weights[k].a + s.pos_var.w, s.misc.x);
+            vmax = max(vmax, max(v, 0.25 * spx * spx));
+            drawn[n] = vec4(w * m.weights[k].rgb, v);
+            n++;
+        }
+    }
+    out_count = n;
+    for (int k = 0; k < MAX_GAUSSIANS; k++) {
+        if (k < n) {
+            out_gauss[k] = drawn[k];
         }
     }
     float r = splat_reach(vmax, pc.cutoff, spx);
