@@ -145,7 +145,7 @@ fn mesh_without_uvs_under_tsd_names_both_fixes() {
 fn output_names_must_match_their_formats() {
     for (args, needle) in [
         (vec!["-o", "tests/output/cli/never.exr"], "--exr FILE.exr"),
-        (vec!["-o", "tests/output/cli/never.png", "--exr", "tests/output/cli/never.png"], "must name a .exr"),
+        (vec!["-o", "tests/output/cli/never_exr.png", "--exr", "tests/output/cli/never.png"], "must name a .exr"),
     ] {
         let o = lucent().args(["render"]).args(&args).output().unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
@@ -154,7 +154,7 @@ fn output_names_must_match_their_formats() {
             stderr.contains(needle) && stderr.contains("never.") && !stderr.contains("panicked"),
             "{args:?}: {stderr}"
         );
-        assert!(!std::path::Path::new("tests/output/cli/never.exr").exists(), "nothing is written");
+        assert!(!std::path::Path::new(args[1]).exists(), "{args:?}: nothing is written");
     }
 }
 

@@ -30,13 +30,8 @@ layout(location = 3) flat out vec4 out_gauss[MAX_GAUSSIANS];  // rgb: splat weig
 
 void main() {
     uint i = uint(gl_InstanceIndex);
-    out_count = 0;
-    for (int k = 0; k < MAX_GAUSSIANS; k++) {
-        out_gauss[k] = vec4(0.0, 0.0, 0.0, 1.0);
-    }
     if (i >= pc.capacity) {
-        out_pos_obj = vec4(0.0);
-        out_flux = vec4(0.0);
+        // Outside the clip volume: no fragment reads the outputs.
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;
     }
@@ -60,9 +55,7 @@ void main() {
     }
     out_count = n;
     for (int k = 0; k < MAX_GAUSSIANS; k++) {
-        if (k < n) {
-            out_gauss[k] = drawn[k];
-        }
+        out_gauss[k] = k < n ? drawn[k] : vec4(0.0, 0.0, 0.0, 1.0);
     }
     float r = splat_reach(vmax, pc.cutoff, spx);
     int corner = gl_VertexIndex % 6;

@@ -378,9 +378,7 @@ impl FastPipelines {
             lists: Pipeline::compute(ctx, shaders::TSD_CULL_LISTS_COMP, "tsd_cull_lists.pipeline")?,
         })
     }
-}
 
-impl FastPipelines {
     /// The final pass of a plan shape given to `new`.
     pub fn final_for(&self, shape: (u32, u32)) -> VkResult<&Pipeline> {
         self.finals
