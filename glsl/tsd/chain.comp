@@ -59,70 +59,72 @@ void main() {
     }
     #define TAP(j) texelFetch(src, along_x ? ivec2(clamp(j, 0, n_in - 1), o) : ivec2(o, clamp(j, 0, n_in - 1)), 0)
 
-    // Per output: its tap range [lo, hi] and weights. A narrow blur (below 0.6 input texels,
+    // The N outputs share one kernel: the stretch is read once, at their centre (it changes
+    // over many texels; per output, its bilinear fetches were a sixth of the pass on lavapipe),
+    // and the output texel centres are `stride` input texels apart, so every output's kernel is
+    // the first's moved by n * stride taps, with the same weights.
+    vec2 tc = (vec2(p0) + 0.5 + 0.5 * float(N - 1) * vec2(step)) / vec2(size);
+    float s = pc.uniform_mm_per_texel > 0.0 ? pc.uniform_mm_per_texel : dot(texture(stretch, tc).xy, pc.direction);
+    float h_in = s * pc.in_scale;
+    float h_out = s * pc.out_scale;
+    float h = s * pc.class_scale;
+    float dv = (pc.v_out - upsampling_variance(h_out, h)) - max(pc.v_in - upsampling_variance(h_in, h), 0.0);
+    float sigma = h_in > 1e-8 ? sqrt(max(dv, 0.0)) / h_in : 0.0;
+    int q0 = along_x ? p0.x : p0.y;
+    int stride = n_in / n_out;
+    // The first output's centre in input texel indices (centre of texel j at j).
+    float xc = (float(q0) + 0.5) * float(n_in) / float(n_out) - 0.5;
+
+    // The first output's tap range [lo, hi] and weights. A narrow blur (below 0.6 input texels,
     // nothing decimated) takes three taps [a, 1 - 2a, a] with a = sigma^2 / 2, the exact
     // variance; a wider one the Gaussian exp(k (j - xc)^2) by recurrence: each weight is the
     // previous times r, and r grows by g = exp(2k) per tap (GPU Gems 3, ch. 40).
-    int lo[N];
-    int hi[N];
-    int centre[N];
-    float a[N];
+    int lo0;
+    int hi0;
+    float a = -1.0;
+    float w0 = 0.0;
+    float r0 = 0.0;
+    float g = 0.0;
+    if (n_in == n_out && sigma < 0.6) {
+        a = 0.5 * sigma * sigma;
+        lo0 = int(xc + 0.5) - 1;
+        hi0 = lo0 + 2;
+    } else {
+        float sg = max(sigma, 0.3);
+        float radius = min(ceil(3.0 * sg), float(MAX_RADIUS));
+        lo0 = int(floor(xc - radius));
+        hi0 = int(ceil(xc + radius));
+        float k = -0.5 / (sg * sg);
+        float d0 = float(lo0) - xc;
+        w0 = exp(k * d0 * d0);
+        r0 = exp(k * (2.0 * d0 + 1.0));
+        g = exp(2.0 * k);
+    }
+    // Per output: its range and its recurrence's state.
     float w[N];
     float r[N];
-    float g[N];
     vec4 sum[N];
     float wsum[N];
-    int first = 1 << 30;
-    int last = -(1 << 30);
+    int last = hi0;
     [[unroll]] for (int n = 0; n < N; n++) {
-        ivec2 p = p0 + n * step;
-        vec2 t = (vec2(p) + 0.5) / vec2(size);
-        float s = pc.uniform_mm_per_texel > 0.0 ? pc.uniform_mm_per_texel : dot(texture(stretch, t).xy, pc.direction);
-        float h_in = s * pc.in_scale;
-        float h_out = s * pc.out_scale;
-        float h = s * pc.class_scale;
-        float dv = (pc.v_out - upsampling_variance(h_out, h)) - max(pc.v_in - upsampling_variance(h_in, h), 0.0);
-        float sigma = h_in > 1e-8 ? sqrt(max(dv, 0.0)) / h_in : 0.0;
-        int q = along_x ? p.x : p.y;
-        // The output texel's centre in input texel indices (centre of texel j at j).
-        float xc = (float(q) + 0.5) * float(n_in) / float(n_out) - 0.5;
+        w[n] = w0;
+        r[n] = r0;
         sum[n] = vec4(0.0);
         wsum[n] = 0.0;
-        if (n_in == n_out && sigma < 0.6) {
-            a[n] = 0.5 * sigma * sigma;
-            centre[n] = int(xc + 0.5);
-            lo[n] = centre[n] - 1;
-            hi[n] = centre[n] + 1;
-            w[n] = 0.0;  // unused: the recurrence runs on, harmlessly
-            r[n] = 0.0;
-            g[n] = 0.0;
-        } else {
-            float sg = max(sigma, 0.3);
-            float radius = min(ceil(3.0 * sg), float(MAX_RADIUS));
-            lo[n] = int(floor(xc - radius));
-            hi[n] = int(ceil(xc + radius));
-            float k = -0.5 / (sg * sg);
-            float d0 = float(lo[n]) - xc;
-            a[n] = -1.0;
-            centre[n] = 0;
-            w[n] = exp(k * d0 * d0);
-            r[n] = exp(k * (2.0 * d0 + 1.0));
-            g[n] = exp(2.0 * k);
-        }
-        if (q < n_out) {
-            first = min(first, lo[n]);
-            last = max(last, hi[n]);
+        if (q0 + n < n_out) {
+            last = hi0 + n * stride;
         }
     }
-    for (int j = first; j <= last; j++) {
+    for (int j = lo0; j <= last; j++) {
         vec4 tap = TAP(j);
         [[unroll]] for (int n = 0; n < N; n++) {
-            if (j >= lo[n] && j <= hi[n]) {
-                float wn = a[n] >= 0.0 ? (j == centre[n] ? 1.0 - 2.0 * a[n] : a[n]) : w[n];
+            int lo = lo0 + n * stride;
+            if (j >= lo && j <= hi0 + n * stride) {
+                float wn = a >= 0.0 ? (j == lo + 1 ? 1.0 - 2.0 * a : a) : w[n];
                 sum[n] += wn * tap;
                 wsum[n] += wn;
                 w[n] *= r[n];
-                r[n] *= g[n];
+                r[n] *= g;
             }
         }
     }
