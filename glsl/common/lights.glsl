@@ -21,12 +21,13 @@ void light_at(int i, vec3 p, out vec3 to_light, out vec3 irradiance) {
     }
 }
 
-// Fraction of light `i` reaching `p` (1 = lit), 3x3 PCF on a comparison sampler.
-// SHADOW_GATHER (compute shaders, which have no derivatives): the same 3x3 bilinear taps as four
-// comparison gathers of the 4x4 texels they cover, weighted per column and row by
-// (1 - f, 1, 1, f) (f: the point's fraction between texel centres); the caller indexes the
+// Fraction of light `i` reaching `p` (1 = lit), 3x3 PCF on a comparison sampler: the 3x3
+// bilinear taps as four comparison gathers of the 4x4 texels they cover, weighted per column
+// and row by (1 - f, 1, 1, f) (f: the point's fraction between texel centres). The same values
+// as nine filtered taps (bit for bit on lavapipe, at three quarters of the baseline's surface
+// pass; compute shaders have no derivatives for the filtered ones). Compute shaders index the
 // lights by constants (an unrolled loop: LLVM 15 in lavapipe fails to compile a dynamically
-// indexed comparison sampler there).
+// indexed comparison sampler there); fragment shaders need not.
 float shadow_at(int i, vec3 p, vec3 n) {
     Light li = frame.lights[i];
     if (li.shadow_params.x < 0.5) {
@@ -40,7 +41,6 @@ float shadow_at(int i, vec3 p, vec3 n) {
         return 1.0;
     }
     float z = ndc.z - li.shadow_params.z;
-#ifdef SHADOW_GATHER
     vec2 st = uv / texel - 0.5;
     vec2 b = floor(st);
     vec2 f = st - b;
@@ -59,14 +59,6 @@ float shadow_at(int i, vec3 p, vec3 n) {
             sum += g.x * x0 * y1 + g.y * x1 * y1 + g.z * x1 * y0 + g.w * x0 * y0;
         }
     }
-#else
-    float sum = 0.0;
-    for (int y = -1; y <= 1; y++) {
-        for (int x = -1; x <= 1; x++) {
-            sum += texture(shadow_maps[i], vec3(uv + vec2(x, y) * texel, z));
-        }
-    }
-#endif
     return sum / 9.0;
 }
 

@@ -5,13 +5,12 @@
 // as that fragment samples them: gbuffer.frag), for gutter texels that of the nearest covered
 // texel (so the result is the dilated map). Also stores each light's shadow factor
 // (0 where the light is behind the surface) for the surface pass's specular. Shadows: the same
-// 3x3 PCF as the raster's, from comparison gathers (lights.glsl, SHADOW_GATHER).
+// 3x3 PCF as the raster's (lights.glsl).
 // TSM (irradiance_tsm.comp): plus the translucency inputs in texture space (d'Eon et al.
 // 2007): the thickness d to the light-facing side (also in alpha, 1 + d mm, blurred with the
 // chain), the back point's map coordinate and how much light this texel lets through.
 #extension GL_EXT_control_flow_attributes : require
 #define MATERIAL_PUSH_ONLY
-#define SHADOW_GATHER
 layout(local_size_x = 8, local_size_y = 8) in;
 #define LIGHT_COUNT_CONSTANT
 #include "frame.glsl"
@@ -73,7 +72,7 @@ void main() {
     vec3 e_total = frame.ambient.rgb * PI;
     vec4 shadow = vec4(0.0);
     int count = light_count();
-    // Unrolled: every shadow map is indexed by a constant (lights.glsl, SHADOW_GATHER).
+    // Unrolled: every shadow map is indexed by a constant (lights.glsl, shadow_at).
     [[unroll]] for (int i = 0; i < MAX_LIGHTS; i++) {
         if (i >= count) {
             break;
