@@ -40,7 +40,7 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out 
         ivec2 c = ivec2(uv_l * vec2(size));
         // The centre tap must be this object (below, centre_ok): without it, no filtering.
         vec4 centre_uo = texelFetch(tsm_uv_object[i], clamp(c, ivec2(0), size - 1), 0);
-        if (centre_uo.w < 0.5 || uint(centre_uo.z + 0.5) != object) {
+        if (centre_uo.z < 0.5 || uint(centre_uo.z - 0.5) != object) {
             continue;
         }
         vec2 centre_uv = centre_uo.xy;
@@ -60,10 +60,11 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out 
             for (int x = -2; x <= 2; x++) {
                 ivec2 q = clamp(c + 2 * ivec2(x, y), ivec2(0), size - 1);
                 vec4 uo = texelFetch(tsm_uv_object[i], q, 0);
-                if (uo.w < 0.5 || uint(uo.z + 0.5) != object) {
+                if (uo.z < 0.5 || uint(uo.z - 0.5) != object) {
                     continue;
                 }
-                float dq = texelFetch(tsm_position[i], q, 0).w;
+                // (The distance to the light, as tsm_position's w.)
+                float dq = uo.w;
                 // Taps across a depth discontinuity (another part of the object, seen past the
                 // silhouette) would mix unrelated thicknesses.
                 if (abs(dq - centre_dist) > 2.0) {

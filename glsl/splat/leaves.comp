@@ -24,7 +24,7 @@ void main() {
     vec4 uo = texelFetch(tsm_uv_object, q, 0);
     vec4 f = texelFetch(tsm_flux, q, 0);
     Node n;
-    if (uo.w < 0.5 || f.a <= 0.0) {
+    if (uo.z < 0.5 || f.a <= 0.0) {
         n.pos_area = vec4(0.0);
         n.flux_m2 = vec4(0.0);
         n.normal_r = vec4(0.0);
@@ -41,7 +41,7 @@ void main() {
         // The samples lie a texel's cross-section apart across the light and that over the
         // cosine along its slant: the longer spacing squared is area / cosine.
         n.spacing = vec4(f.a / max(nc.w, 0.1), 0.0, 0.0, 0.0);
-        n.info = vec4(uo.z, density, density, 1.0);
+        n.info = vec4(uo.z - 1.0, density, density, 1.0);
     }
     nodes[pc.offset + p.y * pc.size + p.x] = n;
 }

@@ -90,7 +90,7 @@ void main() {
         ivec2 s = textureSize(tsm_uv_object[i], 0);
         ivec2 c = clamp(ivec2(uv_l * vec2(s)), ivec2(0), s - 1);
         vec4 uo = texelFetch(tsm_uv_object[i], c, 0);
-        if (uo.w < 0.5 || uint(uo.z + 0.5) != pc.object) {
+        if (uo.z < 0.5 || uint(uo.z - 0.5) != pc.object) {
             continue;
         }
         // Not where the part is too thick for any light through (the translucency term skips

@@ -26,7 +26,9 @@ layout(location = 3) in vec4 in_tangent;
 #endif
 
 layout(location = 0) out vec4 out_position;   // world xyz, distance to the light
-layout(location = 1) out vec4 out_uv_object;  // map coordinate t = (u, 1 - v), object index, 1
+// Map coordinate t = (u, 1 - v), object index + 1 (0: no surface, the clear value), distance
+// to the light again (the translucency filter's taps then fetch one map less).
+layout(location = 1) out vec4 out_uv_object;
 layout(location = 2) out vec4 out_normal;     // geometric world normal facing the light; w: its cosine
 #ifndef GEOMETRY
 layout(location = 3) out vec4 out_flux;       // rgb: flux entering (irradiance x area), a: area mm^2
@@ -59,7 +61,7 @@ void main() {
     out_flux = vec4(irradiance * area, area);
 #endif
     out_position = vec4(in_world, light_distance(li, in_world));
-    out_uv_object = vec4(in_uv.x, 1.0 - in_uv.y, float(pc.extra.y), 1.0);
+    out_uv_object = vec4(in_uv.x, 1.0 - in_uv.y, float(pc.extra.y) + 1.0, out_position.w);
     // The geometric normal (facing the light), not the normal-mapped one: the maps' users want
     // the shape (back-face thickness, splat clusters' coherence), not its fine detail. w: the
     // geometric cosine, so splatting knows how anisotropic the samples' spacing is.

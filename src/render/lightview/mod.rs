@@ -26,7 +26,7 @@ pub struct LightView {
     pub size: u32,
     /// World position (mm) and distance to the light.
     pub position: Image,
-    /// Map coordinate (u, 1 - v), object index, coverage.
+    /// Map coordinate (u, 1 - v), object index + 1 (0: no surface), distance to the light.
     pub uv_object: Image,
     pub normal: Image,
     /// rgb: entering flux (irradiance x texel area), a: area (mm^2); `None` for maps of the
