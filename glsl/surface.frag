@@ -77,7 +77,6 @@ layout(set = 0, binding = 11, std140) uniform SplatView {
 #endif
 
 #ifdef TSM_BACK
-layout(set = 0, binding = 10) uniform sampler2D tsm_position[MAX_LIGHTS];
 layout(set = 0, binding = 11) uniform sampler2D tsm_uv_object[MAX_LIGHTS];
 layout(set = 0, binding = 12) uniform sampler2D tsm_normal[MAX_LIGHTS];
 #endif

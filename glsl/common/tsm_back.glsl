@@ -1,6 +1,6 @@
 // The back point of a thin part, from the translucent shadow maps (d'Eon et al. 2007, modified
-// TSM). Needs frame.glsl, lights.glsl, tsm.glsl and the samplers tsm_position, tsm_uv_object
-// and tsm_normal (one per light). Shared by the per-pixel term (surface.frag, TSM_BACK) and the
+// TSM). Needs frame.glsl, lights.glsl, tsm.glsl and the samplers tsm_uv_object (whose w is
+// the distance to the light) and tsm_normal (one per light). Shared by the per-pixel term (surface.frag, TSM_BACK) and the
 // texture-space one (tsd/irradiance.comp, TSM), so the two differ only in where they evaluate.
 #ifndef LUCENT_TSM_BACK_GLSL
 #define LUCENT_TSM_BACK_GLSL
@@ -36,7 +36,7 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out 
         if (!tsm_project(i, world, uv_l)) {
             continue;
         }
-        ivec2 size = textureSize(tsm_position[i], 0);
+        ivec2 size = textureSize(tsm_uv_object[i], 0);
         ivec2 c = ivec2(uv_l * vec2(size));
         // The centre tap must be this object (below, centre_ok): without it, no filtering.
         vec4 centre_uo = texelFetch(tsm_uv_object[i], clamp(c, ivec2(0), size - 1), 0);
@@ -44,7 +44,7 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out 
             continue;
         }
         vec2 centre_uv = centre_uo.xy;
-        float centre_dist = texelFetch(tsm_position[i], clamp(c, ivec2(0), size - 1), 0).w;
+        float centre_dist = centre_uo.w;
         if (sigma_max > 0.0 && light_distance(i, world) - centre_dist - 2.0 > TSM_OPAQUE_SIGMAS * sigma_max) {
             continue;
         }
@@ -63,7 +63,6 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out 
                 if (uo.z < 0.5 || uint(uo.z - 0.5) != object) {
                     continue;
                 }
-                // (The distance to the light, as tsm_position's w.)
                 float dq = uo.w;
                 // Taps across a depth discontinuity (another part of the object, seen past the
                 // silhouette) would mix unrelated thicknesses.

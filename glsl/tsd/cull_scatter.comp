@@ -16,7 +16,6 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "tsm.glsl"
 layout(set = 0, binding = 3) uniform sampler2D gbuffer_world;
 layout(set = 0, binding = 4) uniform sampler2D tsm_uv_object[MAX_LIGHTS];
-layout(set = 0, binding = 6) uniform sampler2D tsm_position[MAX_LIGHTS];
 #endif
 layout(set = 0, binding = 1) uniform sampler2D gbuffer_map;
 layout(set = 0, binding = 5) uniform sampler2D gbuffer_footprint;
@@ -95,7 +94,7 @@ void main() {
         }
         // Not where the part is too thick for any light through (the translucency term skips
         // those too: tsm.glsl, TSM_OPAQUE_SIGMAS).
-        float m_c = light_distance(i, world) - texelFetch(tsm_position[i], c, 0).w;
+        float m_c = light_distance(i, world) - uo.w;
         if (m_c - 2.0 <= TSM_OPAQUE_SIGMAS * pc.sigma_max) {
             mark_footprint(uo.xy, fp.xy, fp.zw);
         }

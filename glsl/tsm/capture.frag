@@ -2,8 +2,9 @@
 // Translucent shadow map texel (Dachsbacher & Stamminger 2003): the light-facing surface's
 // position and distance to the light (mm), its UV and object, its normal, and the flux that
 // enters it: irradiance (shadowed by opaque occluders, Fresnel-transmitted, pre-scatter albedo)
-// times the surface area the texel covers. GEOMETRY (capture_geometry.frag): the first three
-// only, with no shading (texture-space diffusion's translucency term reads nothing else).
+// times the surface area the texel covers. GEOMETRY (capture_geometry.frag): the UV, object,
+// distance and normal only, with no shading (texture-space diffusion's translucency term reads
+// nothing else).
 #include "frame.glsl"
 
 layout(set = 0, binding = 1) uniform sampler2D albedo_tex;
@@ -25,12 +26,16 @@ layout(location = 2) in vec2 in_uv;
 layout(location = 3) in vec4 in_tangent;
 #endif
 
-layout(location = 0) out vec4 out_position;   // world xyz, distance to the light
 // Map coordinate t = (u, 1 - v), object index + 1 (0: no surface, the clear value), distance
-// to the light again (the translucency filter's taps then fetch one map less).
+// to the light (all that the translucency term needs of the position: GEOMETRY writes no
+// position map, and the filter's taps fetch one map less).
+#ifdef GEOMETRY
+layout(location = 0) out vec4 out_uv_object;
+layout(location = 1) out vec4 out_normal;     // geometric world normal facing the light; w: its cosine
+#else
+layout(location = 0) out vec4 out_position;   // world xyz, distance to the light
 layout(location = 1) out vec4 out_uv_object;
-layout(location = 2) out vec4 out_normal;     // geometric world normal facing the light; w: its cosine
-#ifndef GEOMETRY
+layout(location = 2) out vec4 out_normal;
 layout(location = 3) out vec4 out_flux;       // rgb: flux entering (irradiance x area), a: area mm^2
 #endif
 
@@ -60,8 +65,11 @@ void main() {
     vec3 irradiance = e * n_dot_l * t_in * shadow_at(li, in_world, n) * pow(s.albedo, vec3(pc.params.w));
     out_flux = vec4(irradiance * area, area);
 #endif
-    out_position = vec4(in_world, light_distance(li, in_world));
-    out_uv_object = vec4(in_uv.x, 1.0 - in_uv.y, float(pc.extra.y) + 1.0, out_position.w);
+    float dist = light_distance(li, in_world);
+#ifndef GEOMETRY
+    out_position = vec4(in_world, dist);
+#endif
+    out_uv_object = vec4(in_uv.x, 1.0 - in_uv.y, float(pc.extra.y) + 1.0, dist);
     // The geometric normal (facing the light), not the normal-mapped one: the maps' users want
     // the shape (back-face thickness, splat clusters' coherence), not its fine detail. w: the
     // geometric cosine, so splatting knows how anisotropic the samples' spacing is.

@@ -162,8 +162,10 @@ pub fn estimate(scene: &Scene, options: &RenderOptions) -> MemoryEstimate {
             }
             let s = if splatting { splat_size } else { options.tsm.resolution.unwrap_or(l.shadow_map_size.min(2048)) };
             let flux = contents != Contents::Geometry;
-            let mut bytes = [POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT, DEPTH_FORMAT]
+            // (The geometry-only maps have no position.)
+            let mut bytes = [UV_FORMAT, NORMAL_FORMAT, DEPTH_FORMAT]
                 .into_iter()
+                .chain(flux.then_some(POSITION_FORMAT))
                 .chain(flux.then_some(FLUX_FORMAT))
                 .map(|f| image(s, s, f))
                 .sum::<u64>();

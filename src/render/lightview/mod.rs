@@ -24,8 +24,9 @@ pub use passes::{FLUX_FORMAT, MIP_FORMAT, NORMAL_FORMAT, POSITION_FORMAT, TSM_LE
 pub struct LightView {
     pub light_index: usize,
     pub size: u32,
-    /// World position (mm) and distance to the light.
-    pub position: Image,
+    /// World position (mm) and distance to the light; `None` for maps of the geometry only
+    /// (`Contents::Geometry`, whose uv_object carries the distance).
+    pub position: Option<Image>,
     /// Map coordinate (u, 1 - v), object index + 1 (0: no surface), distance to the light.
     pub uv_object: Image,
     pub normal: Image,
@@ -43,8 +44,8 @@ pub struct LightView {
 /// What the light-view maps hold.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Contents {
-    /// Position and distance, UV and object, normal: what texture-space diffusion's translucency
-    /// term reads. The capture shades nothing, which halves its cost.
+    /// UV, object and distance, normal: what texture-space diffusion's translucency term reads.
+    /// The capture shades nothing, which halves its cost, and writes no position.
     Geometry,
     /// Also the entering flux (splatting's samples).
     Flux,
@@ -178,7 +179,9 @@ impl LightViewMaps {
         let mut v = Vec::new();
         for l in &self.views {
             let i = l.light_index;
-            v.push((format!("tsm[{i}].position"), &l.position));
+            if let Some(p) = &l.position {
+                v.push((format!("tsm[{i}].position"), p));
+            }
             v.push((format!("tsm[{i}].uv_object"), &l.uv_object));
             v.push((format!("tsm[{i}].normal"), &l.normal));
             if let Some(f) = &l.flux {
@@ -190,6 +193,12 @@ impl LightViewMaps {
 }
 
 impl LightView {
+    /// The position map, which every technique but texture-space diffusion's translucency asks
+    /// for.
+    pub fn position(&self) -> &Image {
+        self.position.as_ref().expect("light-view maps made with Contents::Flux or FluxHierarchy")
+    }
+
     /// The flux map, which every technique but texture-space diffusion's translucency asks for.
     pub fn flux(&self) -> &Image {
         self.flux.as_ref().expect("light-view maps made with Contents::Flux or FluxHierarchy")
@@ -230,7 +239,7 @@ impl LightView {
         Ok(LightView {
             light_index,
             size,
-            position: img(POSITION_FORMAT, "position")?,
+            position: if contents == Contents::Geometry { None } else { Some(img(POSITION_FORMAT, "position")?) },
             uv_object: img(UV_FORMAT, "uv_object")?,
             normal: img(NORMAL_FORMAT, "normal")?,
             flux: if contents == Contents::Geometry { None } else { Some(img(FLUX_FORMAT, "flux")?) },

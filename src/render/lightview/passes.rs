@@ -2,8 +2,9 @@
 //!
 //! - `tsm[i]` (capture): the subsurface objects rendered from light i.
 //!   Reads: frame uniforms, shadow maps (opaque occluders), material textures.
-//!   Writes: position + distance (RGBA32F), UV + object (RGBA32F), normal (RGBA16F), entering
-//!   flux (RGBA16F) and a depth buffer, all at the map's size.
+//!   Writes: position + distance (RGBA32F; not for the geometry only), UV + object + distance
+//!   (RGBA32F), normal (RGBA16F), entering flux (RGBA16F; not for the geometry only) and a
+//!   depth buffer, all at the map's size.
 //! - `tsm.mip[i].l` (compute): level l of light i's hierarchy from level l - 1, summing flux and
 //!   area and averaging positions by area.
 //!   Reads: the capture's flux and position (SampledCompute). Writes: the level's region of the
@@ -44,10 +45,12 @@ impl LightViewPipelines {
             // Position, normal and UV: the geometry-only capture reads no tangent.
             attrs.retain(|a| a.location <= 2);
         }
-        let mut color_formats = vec![POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT];
-        if flux {
-            color_formats.push(FLUX_FORMAT);
-        }
+        // As capture.frag's outputs: the geometry-only capture writes no position.
+        let color_formats = if flux {
+            vec![POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT, FLUX_FORMAT]
+        } else {
+            vec![UV_FORMAT, NORMAL_FORMAT]
+        };
         let capture = Pipeline::graphics(
             ctx,
             &GraphicsDesc {
@@ -93,7 +96,7 @@ impl Pass for CapturePass<'_> {
     fn accesses<'a>(&'a self, io: &CaptureIo<'a>) -> Vec<Access<'a>> {
         let v = self.view;
         let mut a = io.shading.accesses(Stages::GRAPHICS);
-        for i in [&v.position, &v.uv_object, &v.normal].into_iter().chain(&v.flux) {
+        for i in v.position.iter().chain([&v.uv_object, &v.normal]).chain(&v.flux) {
             a.push(Access::write(i, Usage::ColorAttachment));
         }
         a.push(Access::write(&v.depth, Usage::DepthAttachment));
@@ -103,7 +106,8 @@ impl Pass for CapturePass<'_> {
     fn record(&self, rec: &mut Recorder, io: &CaptureIo) -> VkResult<()> {
         let v = self.view;
         let clear = Some([0.0; 4]);
-        let mut targets = vec![(&v.position, clear), (&v.uv_object, clear), (&v.normal, clear)];
+        let mut targets: Vec<_> = v.position.iter().map(|p| (p, clear)).collect();
+        targets.extend([(&v.uv_object, clear), (&v.normal, clear)]);
         targets.extend(v.flux.iter().map(|f| (f, clear)));
         rec.begin_rendering(&targets, Some((&v.depth, Some(1.0))));
         let p = &self.pipelines.capture;
@@ -143,7 +147,7 @@ impl Pass for MipPass<'_> {
         let (af, ap) = self.view.atlas.as_ref().expect("hierarchy");
         vec![
             Access::read(self.view.flux(), Usage::SAMPLED_COMPUTE),
-            Access::read(&self.view.position, Usage::SAMPLED_COMPUTE),
+            Access::read(self.view.position(), Usage::SAMPLED_COMPUTE),
             Access::modify(af, Usage::STORAGE_WRITE_COMPUTE),
             Access::modify(ap, Usage::STORAGE_WRITE_COMPUTE),
         ]
@@ -158,7 +162,7 @@ impl Pass for MipPass<'_> {
             p,
             &[
                 Bind::new("tsm_flux", Descriptor::Sampled(v.flux(), sampler)),
-                Bind::new("tsm_position", Descriptor::Sampled(&v.position, sampler)),
+                Bind::new("tsm_position", Descriptor::Sampled(v.position(), sampler)),
                 Bind::new("atlas_flux", Descriptor::StorageImage(af)),
                 Bind::new("atlas_position", Descriptor::StorageImage(ap)),
             ],

@@ -128,7 +128,7 @@ impl Pass for LeavesPass<'_> {
     }
     fn accesses<'a>(&'a self, _: &&'a Sampler) -> Vec<Access<'a>> {
         let v = self.view;
-        let mut a: Vec<Access> = [&v.position, &v.uv_object, &v.normal, v.flux()]
+        let mut a: Vec<Access> = [v.position(), &v.uv_object, &v.normal, v.flux()]
             .iter()
             .map(|i| Access::read(*i, Usage::SAMPLED_COMPUTE))
             .collect();
@@ -142,7 +142,7 @@ impl Pass for LeavesPass<'_> {
         rec.push_descriptors(
             p,
             &[
-                Bind::new("tsm_position", Descriptor::Sampled(&v.position, sampler)),
+                Bind::new("tsm_position", Descriptor::Sampled(v.position(), sampler)),
                 Bind::new("tsm_uv_object", Descriptor::Sampled(&v.uv_object, sampler)),
                 Bind::new("tsm_normal", Descriptor::Sampled(&v.normal, sampler)),
                 Bind::new("tsm_flux", Descriptor::Sampled(v.flux(), sampler)),

@@ -332,9 +332,7 @@ impl SubsurfaceTechnique for TsdTechnique {
                     v.push(Access::read(&m.sss.uniforms, Usage::Uniform(Stages::FRAGMENT)));
                 }
                 if let Some(t) = &self.translucency {
-                    v.extend(
-                        t.fragment_reads(&[&|l| Some(&l.position), &|l| Some(&l.uv_object), &|l| Some(&l.normal)]),
-                    );
+                    v.extend(t.fragment_reads(&[&|l| Some(&l.uv_object), &|l| Some(&l.normal)]));
                 }
             }
             Objects::Optimised(o) => {
@@ -349,9 +347,7 @@ impl SubsurfaceTechnique for TsdTechnique {
                     }
                 }
                 if let (true, Some(t)) = (self.per_pixel_translucency, &self.translucency) {
-                    v.extend(
-                        t.fragment_reads(&[&|l| Some(&l.position), &|l| Some(&l.uv_object), &|l| Some(&l.normal)]),
-                    );
+                    v.extend(t.fragment_reads(&[&|l| Some(&l.uv_object), &|l| Some(&l.normal)]));
                 }
             }
         }
@@ -370,7 +366,6 @@ impl SubsurfaceTechnique for TsdTechnique {
                 let m = maps.iter().find(|m| m.sss.object == object)?;
                 let mut binds = tsd_binds(m, &samplers.linear, &samplers.nearest);
                 if let Some(t) = &self.translucency {
-                    binds.push(t.bind("tsm_position", &samplers.nearest, |l| Some(&l.position)));
                     binds.push(t.bind("tsm_uv_object", &samplers.nearest, |l| Some(&l.uv_object)));
                     binds.push(t.bind("tsm_normal", &samplers.nearest, |l| Some(&l.normal)));
                 }
@@ -393,7 +388,6 @@ impl SubsurfaceTechnique for TsdTechnique {
                     }
                     binds.push(Bind::new("levels", Descriptor::SampledArray(levels)));
                     binds.push(Bind::new("stretch_map", Descriptor::Sampled(&m.stretch_dilated, &samplers.linear)));
-                    binds.push(t.bind("tsm_position", &samplers.nearest, |l| Some(&l.position)));
                     binds.push(t.bind("tsm_uv_object", &samplers.nearest, |l| Some(&l.uv_object)));
                     binds.push(t.bind("tsm_normal", &samplers.nearest, |l| Some(&l.normal)));
                 }

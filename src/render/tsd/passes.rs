@@ -479,10 +479,8 @@ impl Pass for IrradiancePass<'_> {
         v.push(Access::modify(io.shadow, Usage::STORAGE_WRITE_COMPUTE));
         if let Some((back, t)) = io.back {
             v.push(Access::modify(back, Usage::STORAGE_WRITE_COMPUTE));
-            for pick in
-                [&|l: &'a crate::render::lightview::LightView| Some(&l.position), &|l| Some(&l.uv_object), &|l| {
-                    Some(&l.normal)
-                }] as [&dyn Fn(&'a crate::render::lightview::LightView) -> Option<&'a Image>; 3]
+            for pick in [&|l: &'a crate::render::lightview::LightView| Some(&l.uv_object), &|l| Some(&l.normal)]
+                as [&dyn Fn(&'a crate::render::lightview::LightView) -> Option<&'a Image>; 2]
             {
                 for i in t.slots(pick) {
                     v.push(Access::read(i, Usage::SAMPLED_COMPUTE));
@@ -507,7 +505,6 @@ impl Pass for IrradiancePass<'_> {
             Bind::new("Tiles", Descriptor::Storage(io.list.tiles)),
         ]);
         if let Some((back, t)) = io.back {
-            binds.push(t.bind("tsm_position", nearest, |l| Some(&l.position)));
             binds.push(t.bind("tsm_uv_object", nearest, |l| Some(&l.uv_object)));
             binds.push(t.bind("tsm_normal", nearest, |l| Some(&l.normal)));
             binds.push(Bind::new("back_dst", Descriptor::StorageImage(back)));

@@ -431,8 +431,9 @@ impl Pass for CullPass<'_> {
                 if let (CullStep::ScatterBack, Some(t)) = (self.step, io.translucency) {
                     v.push(Access::read(io.shading.uniforms, Usage::Uniform(Stages::COMPUTE)));
                     v.push(Access::read(&io.targets.world, Usage::SAMPLED_COMPUTE));
-                    let maps = t.slots(|l| Some(&l.uv_object)).into_iter().chain(t.slots(|l| Some(&l.position)));
-                    v.extend(maps.map(|i| Access::read(i, Usage::SAMPLED_COMPUTE)));
+                    v.extend(
+                        t.slots(|l| Some(&l.uv_object)).into_iter().map(|i| Access::read(i, Usage::SAMPLED_COMPUTE)),
+                    );
                 }
                 v
             }
@@ -488,7 +489,6 @@ impl Pass for CullPass<'_> {
                         binds.push(Bind::new("frame", Descriptor::Uniform(io.shading.uniforms)));
                         binds.push(Bind::new("gbuffer_world", Descriptor::Sampled(&io.targets.world, nearest)));
                         binds.push(t.bind("tsm_uv_object", nearest, |l| Some(&l.uv_object)));
-                        binds.push(t.bind("tsm_position", nearest, |l| Some(&l.position)));
                         // One invocation per 2x2 block of pre-pass pixels.
                         (back, (e.width.div_ceil(16), e.height.div_ceil(16)))
                     }

@@ -107,7 +107,7 @@ impl SubsurfaceTechnique for TsmTechnique {
             self.objects.iter().map(|s| Access::read(&s.uniforms, Usage::Uniform(Stages::FRAGMENT))).collect();
         v.extend(self.maps.fragment_reads(&[
             &|l| l.flux.as_ref(),
-            &|l| Some(&l.position),
+            &|l| l.position.as_ref(),
             &|l| l.atlas.as_ref().map(|a| &a.0),
             &|l| l.atlas.as_ref().map(|a| &a.1),
         ]));
@@ -126,7 +126,7 @@ impl SubsurfaceTechnique for TsmTechnique {
         let binds = vec![
             Bind::new("SssBlock", Descriptor::Uniform(&sss.uniforms)),
             self.maps.bind("tsm_flux0", n, |l| l.flux.as_ref()),
-            self.maps.bind("tsm_pos0", n, |l| Some(&l.position)),
+            self.maps.bind("tsm_pos0", n, |l| l.position.as_ref()),
             self.maps.bind("tsm_flux_atlas", n, |l| l.atlas.as_ref().map(|a| &a.0)),
             self.maps.bind("tsm_pos_atlas", n, |l| l.atlas.as_ref().map(|a| &a.1)),
         ];
