@@ -144,7 +144,9 @@ pub fn estimate(scene: &Scene, options: &RenderOptions) -> MemoryEstimate {
             target_size, DEPTH_FORMAT as VDEPTH, FOOTPRINT_FORMAT, MAP_FORMAT as VMAP, WORLD_FORMAT,
         };
         let (vw, vh) = target_size(cw, ch);
-        let bytes = [VMAP, WORLD_FORMAT, FOOTPRINT_FORMAT, VDEPTH].iter().map(|f| image(vw, vh, *f)).sum();
+        // The world position only with translucency.
+        let world = (t == super::Technique::TsdTsm).then_some(WORLD_FORMAT);
+        let bytes = [VMAP, FOOTPRINT_FORMAT, VDEPTH].into_iter().chain(world).map(|f| image(vw, vh, f)).sum();
         push(format!("tsd visibility targets {vw}x{vh}"), bytes);
     }
     let splatting = matches!(t, super::Technique::Splat | super::Technique::SplatHier);

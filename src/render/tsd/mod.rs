@@ -216,7 +216,7 @@ impl SubsurfaceTechnique for TsdTechnique {
 
     fn resize(&mut self, ctx: &Arc<Context>, width: u32, height: u32) -> VkResult<()> {
         if let Objects::Optimised(o) = &mut self.objects {
-            o.visibility = Some(VisibilityTargets::new(ctx, width, height)?);
+            o.visibility = Some(VisibilityTargets::new(ctx, width, height, self.translucency.is_some())?);
         }
         Ok(())
     }

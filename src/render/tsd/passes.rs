@@ -331,15 +331,24 @@ impl FastPipelines {
             ctx,
             &GraphicsDesc {
                 name: "tsd_visibility.pipeline",
-                vertex_spv: shaders::TSD_CULL_GBUFFER_VERT,
-                fragment_spv: Some(shaders::TSD_CULL_GBUFFER_FRAG),
+                vertex_spv: if translucency {
+                    shaders::TSD_CULL_GBUFFER_WORLD_VERT
+                } else {
+                    shaders::TSD_CULL_GBUFFER_VERT
+                },
+                fragment_spv: Some(if translucency {
+                    shaders::TSD_CULL_GBUFFER_WORLD_FRAG
+                } else {
+                    shaders::TSD_CULL_GBUFFER_FRAG
+                }),
                 vertex_stride: stride,
                 attributes: attrs,
-                color_formats: vec![
-                    super::visibility::MAP_FORMAT,
-                    super::visibility::WORLD_FORMAT,
-                    super::visibility::FOOTPRINT_FORMAT,
-                ],
+                // The world position only with translucency (VisibilityTargets).
+                color_formats: [super::visibility::MAP_FORMAT]
+                    .into_iter()
+                    .chain(translucency.then_some(super::visibility::WORLD_FORMAT))
+                    .chain([super::visibility::FOOTPRINT_FORMAT])
+                    .collect(),
                 depth_format: Some(super::visibility::DEPTH_FORMAT),
                 cull: raw::CullModeFlags::NONE,
                 depth_test: true,

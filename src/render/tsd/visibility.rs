@@ -46,21 +46,26 @@ pub const CELL_FORMAT: raw::Format = raw::Format::R32_UINT;
 pub struct VisibilityTargets {
     /// Map coordinate t, object index + 1, coverage.
     pub map: Image,
-    /// World position (mm).
-    pub world: Image,
+    /// World position (mm); only with translucency (the back points' culling reads it).
+    pub world: Option<Image>,
     /// The map coordinate's derivatives (the map area each pixel spans).
     pub footprint: Image,
     pub depth: Image,
 }
 
 impl VisibilityTargets {
-    pub fn new(ctx: &Arc<Context>, width: u32, height: u32) -> VkResult<Self> {
+    /// `world`: also the world position target (tsd+tsm).
+    pub fn new(ctx: &Arc<Context>, width: u32, height: u32, world: bool) -> VkResult<Self> {
         let (w, h) = target_size(width, height);
         use raw::ImageUsageFlags as U;
         let color = U::COLOR_ATTACHMENT | U::SAMPLED | U::TRANSFER_SRC;
         Ok(VisibilityTargets {
             map: Image::new(ctx, ImageDesc::new_2d(w, h, MAP_FORMAT, color), "tsd.visibility.map")?,
-            world: Image::new(ctx, ImageDesc::new_2d(w, h, WORLD_FORMAT, color), "tsd.visibility.world")?,
+            world: if world {
+                Some(Image::new(ctx, ImageDesc::new_2d(w, h, WORLD_FORMAT, color), "tsd.visibility.world")?)
+            } else {
+                None
+            },
             footprint: Image::new(ctx, ImageDesc::new_2d(w, h, FOOTPRINT_FORMAT, color), "tsd.visibility.footprint")?,
             depth: Image::new(
                 ctx,
@@ -88,19 +93,21 @@ impl Pass for VisibilityPass<'_> {
         "tsd.visibility".into()
     }
     fn accesses<'a>(&'a self, io: &ShadingInputs<'a>) -> Vec<Access<'a>> {
-        vec![
-            Access::read(io.uniforms, Usage::Uniform(Stages::GRAPHICS)),
-            Access::write(&self.targets.map, Usage::ColorAttachment),
-            Access::write(&self.targets.world, Usage::ColorAttachment),
-            Access::write(&self.targets.footprint, Usage::ColorAttachment),
-            Access::write(&self.targets.depth, Usage::DepthAttachment),
-        ]
+        let t = self.targets;
+        let mut v = vec![Access::read(io.uniforms, Usage::Uniform(Stages::GRAPHICS))];
+        for i in [&t.map].into_iter().chain(&t.world).chain([&t.footprint]) {
+            v.push(Access::write(i, Usage::ColorAttachment));
+        }
+        v.push(Access::write(&t.depth, Usage::DepthAttachment));
+        v
     }
     fn record(&self, rec: &mut Recorder, io: &ShadingInputs) -> VkResult<()> {
         let p = &self.pipelines.visibility;
         let t = self.targets;
         let clear = Some([0.0; 4]);
-        rec.begin_rendering(&[(&t.map, clear), (&t.world, clear), (&t.footprint, clear)], Some((&t.depth, Some(1.0))));
+        // As the pipeline's attachments (FastPipelines::new): the world position with translucency.
+        let targets: Vec<_> = [&t.map].into_iter().chain(&t.world).chain([&t.footprint]).map(|i| (i, clear)).collect();
+        rec.begin_rendering(&targets, Some((&t.depth, Some(1.0))));
         rec.bind_pipeline(p);
         rec.push_descriptors(p, &[Bind::new("frame", Descriptor::Uniform(io.uniforms))])?;
         io.scene.draw_with_ids(rec, p)?;
@@ -430,7 +437,8 @@ impl Pass for CullPass<'_> {
                 ];
                 if let (CullStep::ScatterBack, Some(t)) = (self.step, io.translucency) {
                     v.push(Access::read(io.shading.uniforms, Usage::Uniform(Stages::COMPUTE)));
-                    v.push(Access::read(&io.targets.world, Usage::SAMPLED_COMPUTE));
+                    // (Made with translucency; without it, the record fails.)
+                    v.extend(io.targets.world.iter().map(|w| Access::read(w, Usage::SAMPLED_COMPUTE)));
                     v.extend(
                         t.slots(|l| Some(&l.uv_object)).into_iter().map(|i| Access::read(i, Usage::SAMPLED_COMPUTE)),
                     );
@@ -487,7 +495,10 @@ impl Pass for CullPass<'_> {
                 let (pipeline, groups) = match (self.step, io.translucency, &p.scatter_back) {
                     (CullStep::ScatterBack, Some(t), Some(back)) => {
                         binds.push(Bind::new("frame", Descriptor::Uniform(io.shading.uniforms)));
-                        binds.push(Bind::new("gbuffer_world", Descriptor::Sampled(&io.targets.world, nearest)));
+                        let world = io.targets.world.as_ref().ok_or_else(|| {
+                            VkError::Other("back-point culling without the world position target".into())
+                        })?;
+                        binds.push(Bind::new("gbuffer_world", Descriptor::Sampled(world, nearest)));
                         binds.push(t.bind("tsm_uv_object", nearest, |l| Some(&l.uv_object)));
                         // One invocation per 2x2 block of pre-pass pixels.
                         (back, (e.width.div_ceil(16), e.height.div_ceil(16)))
