@@ -1,6 +1,7 @@
 #version 450
 // One axis of one level of the optimised blur chain (src/render/tsd/plan.rs), over the tiles of
-// a culled list: the input (the irradiance map or the previous level) blurred along `direction`
+// a culled list: the input's colour (the irradiance map or the previous level; no pass reads
+// a level's alpha, which is 1, and its sums were an eighth of the chain) blurred along `direction`
 // and decimated along it to the output's resolution (1x, 2x, 4x ...; the other axis keeps the
 // input's). The Gaussian is sampled at the input's texel centres, at the output texel's exact
 // position, so the kernel is also the anti-aliasing filter of the decimation. Each tap is one
@@ -103,13 +104,13 @@ void main() {
     // Per output: its range and its recurrence's state.
     float w[N];
     float r[N];
-    vec4 sum[N];
+    vec3 sum[N];
     float wsum[N];
     int last = hi0;
     [[unroll]] for (int n = 0; n < N; n++) {
         w[n] = w0;
         r[n] = r0;
-        sum[n] = vec4(0.0);
+        sum[n] = vec3(0.0);
         wsum[n] = 0.0;
         if (q0 + n < n_out) {
             last = hi0 + n * stride;
@@ -121,7 +122,7 @@ void main() {
             int lo = lo0 + n * stride;
             if (j >= lo && j <= hi0 + n * stride) {
                 float wn = a >= 0.0 ? (j == lo + 1 ? 1.0 - 2.0 * a : a) : w[n];
-                sum[n] += wn * tap;
+                sum[n] += wn * tap.rgb;
                 wsum[n] += wn;
                 w[n] *= r[n];
                 r[n] *= g;
@@ -131,7 +132,7 @@ void main() {
     [[unroll]] for (int n = 0; n < N; n++) {
         ivec2 p = p0 + n * step;
         if (p.x < size.x && p.y < size.y) {
-            imageStore(dst, p, sum[n] / max(wsum[n], 1e-20));
+            imageStore(dst, p, vec4(sum[n] / max(wsum[n], 1e-20), 1.0));
         }
     }
 }

@@ -42,7 +42,6 @@ layout(constant_id = 0) const int LEVELS = MAX_GAUSSIANS;  // the set's Gaussian
 layout(constant_id = 1) const uint NARROW_MASK = 0u;       // bit i: Gaussian i is narrow (a prefix)
 layout(push_constant) uniform Push {
     uint tile_offset;
-    uint thickness_level;
     float class_scale;     // this class's texel / largest-resolution texel
     float uniform_mm_per_texel;  // > 0: instead of the stretch map (no stretch correction)
 } pc;

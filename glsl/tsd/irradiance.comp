@@ -7,8 +7,8 @@
 // (0 where the light is behind the surface) for the surface pass's specular. Shadows: the same
 // 3x3 PCF as the raster's (lights.glsl).
 // TSM (irradiance_tsm.comp): plus the translucency inputs in texture space (d'Eon et al.
-// 2007): the thickness d to the light-facing side (also in alpha, 1 + d mm, blurred with the
-// chain), the back point's map coordinate and how much light this texel lets through.
+// 2007): the thickness d to the light-facing side (also in alpha, 1 + d mm; the chain does not
+// blur it), the back point's map coordinate and how much light this texel lets through.
 #extension GL_EXT_control_flow_attributes : require
 #define MATERIAL_PUSH_ONLY
 layout(local_size_x = 8, local_size_y = 8) in;

@@ -464,7 +464,6 @@ impl AdaptiveMaps {
             shape: p.final_shape(),
             push: FinalPush {
                 tile_offset: 0,
-                thickness_level: p.thickness_level as u32,
                 class_scale: scale(0),
                 uniform_mm_per_texel: self.uniform_mm_per_texel(),
             },

@@ -622,7 +622,6 @@ impl Pass for ChainPass<'_> {
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FinalPush {
     pub tile_offset: u32,
-    pub thickness_level: u32,
     pub class_scale: f32,
     /// As `ChainPush::uniform_mm_per_texel`.
     pub uniform_mm_per_texel: f32,

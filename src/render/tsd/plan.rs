@@ -134,9 +134,6 @@ pub struct ClassPlan {
     /// Edge of the class's maps (texels).
     pub res: u32,
     pub levels: Vec<LevelKind>,
-    /// The level whose blurred alpha gives the thickness of the translucency term: the first
-    /// blurred one (the last narrow one when every level is narrow).
-    pub thickness_level: usize,
     /// Culling margins (mm): where each blurred level's V pass (`level_margin`) and U pass
     /// (`temp_margin`) compute; the irradiance map's dilation; the irradiance pass itself.
     pub level_margin: Vec<f32>,
@@ -169,8 +166,6 @@ impl ClassPlan {
             }
             levels.push(if shift == 0 { LevelKind::Full } else { LevelKind::Coarse { shift } });
         }
-        let thickness_level =
-            levels.iter().position(|l| *l != LevelKind::Narrow).unwrap_or(levels.len().saturating_sub(1));
         // Margins. The final pass reads each level within a tile of a seen texel (bilinear). A
         // coarse level k is computed within 3 sigma of the rest of the chain's variance
         // (v_last - v_k) of a seen texel, the irradiance map within 3 sigma of the widest
@@ -207,7 +202,7 @@ impl ClassPlan {
         let temp_margin = level_margin.clone();
         // Gutter texels copy the nearest chart texel, which must be lit: a cell more.
         let irradiance_margin = dilate_margin + CELL_TEXELS as f32 * h_dense;
-        ClassPlan { res, levels, thickness_level, level_margin, temp_margin, dilate_margin, irradiance_margin }
+        ClassPlan { res, levels, level_margin, temp_margin, dilate_margin, irradiance_margin }
     }
 
     /// What the final pass is specialised for: the Gaussian count and the narrow levels' mask
@@ -325,7 +320,6 @@ mod tests {
         let p = ClassPlan::new(&skin(), 1024, &stats);
         assert_eq!(&p.levels[..2], &[LevelKind::Narrow, LevelKind::Narrow], "{p:?}");
         assert_eq!(p.levels[2], LevelKind::Full, "0.43 mm on 0.7 mm texels stays at full resolution");
-        assert_eq!(p.thickness_level, 2);
         assert_eq!(p.final_shape(), (6, 0b11), "the final pass is specialised for 6 levels, 0 and 1 narrow");
         assert!(p.from_irradiance(2) && p.from_irradiance(3) && !p.from_irradiance(4), "{p:?}");
         let shifts: Vec<u32> = p.wide().map(|k| p.shift(k)).collect();
