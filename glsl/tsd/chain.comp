@@ -16,6 +16,21 @@
 // a pass went to per-invocation work (tile, stretch, the variance) and to taps fetched again by
 // the neighbour.
 const int N = 4;
+// Input texels between neighbouring outputs: 2^(output shift - input shift), one pipeline each
+// (chain_s2/s4/s8.comp). The outputs' kernels are one kernel moved by STRIDE taps, so a window
+// of the last (N - 1) STRIDE + 1 taps slides over the input and each step adds the kernel's
+// weight times the window's taps 0, STRIDE, 2 STRIDE...: one weight, no per-output range test
+// (on lavapipe every branch runs masked: the tests were about a third of the pass).
+#if defined(STRIDE8)
+const int STRIDE = 8;
+#elif defined(STRIDE4)
+const int STRIDE = 4;
+#elif defined(STRIDE2)
+const int STRIDE = 2;
+#else
+const int STRIDE = 1;
+#endif
+const int WIN = (N - 1) * STRIDE + 1;
 layout(local_size_x = 64 / N) in;
 layout(set = 0, binding = 0) uniform sampler2D src;
 layout(set = 0, binding = 1) uniform sampler2D stretch;  // mm per texel at the largest resolution
@@ -62,8 +77,8 @@ void main() {
 
     // The N outputs share one kernel: the stretch is read once, at their centre (it changes
     // over many texels; per output, its bilinear fetches were a sixth of the pass on lavapipe),
-    // and the output texel centres are `stride` input texels apart, so every output's kernel is
-    // the first's moved by n * stride taps, with the same weights.
+    // and the output texel centres are STRIDE input texels apart, so every output's kernel is
+    // the first's moved by n * STRIDE taps, with the same weights.
     vec2 tc = (vec2(p0) + 0.5 + 0.5 * float(N - 1) * vec2(step)) / vec2(size);
     float s = pc.uniform_mm_per_texel > 0.0 ? pc.uniform_mm_per_texel : dot(texture(stretch, tc).xy, pc.direction);
     float h_in = s * pc.in_scale;
@@ -72,67 +87,61 @@ void main() {
     float dv = (pc.v_out - upsampling_variance(h_out, h)) - max(pc.v_in - upsampling_variance(h_in, h), 0.0);
     float sigma = h_in > 1e-8 ? sqrt(max(dv, 0.0)) / h_in : 0.0;
     int q0 = along_x ? p0.x : p0.y;
-    int stride = n_in / n_out;
     // The first output's centre in input texel indices (centre of texel j at j).
     float xc = (float(q0) + 0.5) * float(n_in) / float(n_out) - 0.5;
 
-    // The first output's tap range [lo, hi] and weights. A narrow blur (below 0.6 input texels,
-    // nothing decimated) takes three taps [a, 1 - 2a, a] with a = sigma^2 / 2, the exact
+    // The first output's taps lo0 .. lo0 + K - 1 and weights. A narrow blur (below 0.6 input
+    // texels, nothing decimated) takes three taps [a, 1 - 2a, a] with a = sigma^2 / 2, the exact
     // variance; a wider one the Gaussian exp(k (j - xc)^2) by recurrence: each weight is the
     // previous times r, and r grows by g = exp(2k) per tap (GPU Gems 3, ch. 40).
     int lo0;
-    int hi0;
+    int taps;
     float a = -1.0;
-    float w0 = 0.0;
-    float r0 = 0.0;
+    float w = 0.0;
+    float r = 0.0;
     float g = 0.0;
     if (n_in == n_out && sigma < 0.6) {
         a = 0.5 * sigma * sigma;
         lo0 = int(xc + 0.5) - 1;
-        hi0 = lo0 + 2;
+        taps = 3;
     } else {
         float sg = max(sigma, 0.3);
         float radius = min(ceil(3.0 * sg), float(MAX_RADIUS));
         lo0 = int(floor(xc - radius));
-        hi0 = int(ceil(xc + radius));
+        taps = int(ceil(xc + radius)) - lo0 + 1;
         float k = -0.5 / (sg * sg);
         float d0 = float(lo0) - xc;
-        w0 = exp(k * d0 * d0);
-        r0 = exp(k * (2.0 * d0 + 1.0));
+        w = exp(k * d0 * d0);
+        r = exp(k * (2.0 * d0 + 1.0));
         g = exp(2.0 * k);
     }
-    // Per output: its range and its recurrence's state.
-    float w[N];
-    float r[N];
     vec3 sum[N];
-    float wsum[N];
-    int last = hi0;
     [[unroll]] for (int n = 0; n < N; n++) {
-        w[n] = w0;
-        r[n] = r0;
         sum[n] = vec3(0.0);
-        wsum[n] = 0.0;
-        if (q0 + n < n_out) {
-            last = hi0 + n * stride;
-        }
     }
-    for (int j = lo0; j <= last; j++) {
-        vec4 tap = TAP(j);
-        [[unroll]] for (int n = 0; n < N; n++) {
-            int lo = lo0 + n * stride;
-            if (j >= lo && j <= hi0 + n * stride) {
-                float wn = a >= 0.0 ? (j == lo + 1 ? 1.0 - 2.0 * a : a) : w[n];
-                sum[n] += wn * tap.rgb;
-                wsum[n] += wn;
-                w[n] *= r[n];
-                r[n] *= g;
-            }
+    float wsum = 0.0;
+    // win[m] holds tap lo0 + d + m at step d.
+    vec3 win[WIN];
+    [[unroll]] for (int m = 1; m < WIN; m++) {
+        win[m] = TAP(lo0 + m - 1).rgb;
+    }
+    for (int d = 0; d < taps; d++) {
+        [[unroll]] for (int m = 0; m < WIN - 1; m++) {
+            win[m] = win[m + 1];
         }
+        win[WIN - 1] = TAP(lo0 + d + WIN - 1).rgb;
+        float wn = a >= 0.0 ? (d == 1 ? 1.0 - 2.0 * a : a) : w;
+        [[unroll]] for (int n = 0; n < N; n++) {
+            sum[n] += wn * win[n * STRIDE];
+        }
+        wsum += wn;
+        w *= r;
+        r *= g;
     }
     [[unroll]] for (int n = 0; n < N; n++) {
         ivec2 p = p0 + n * step;
         if (p.x < size.x && p.y < size.y) {
-            imageStore(dst, p, vec4(sum[n] / max(wsum[n], 1e-20), 1.0));
+            imageStore(dst, p, vec4(sum[n] / max(wsum, 1e-20), 1.0));
         }
     }
 }

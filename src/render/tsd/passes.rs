@@ -284,7 +284,8 @@ pub const BACK_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 pub struct FastPipelines {
     pub gbuffer: Pipeline,
     pub irradiance: Pipeline,
-    pub chain: Pipeline,
+    /// The chain's passes for outputs 1, 2, 4 and 8 input texels apart (chain.comp's STRIDE).
+    pub chain: [Pipeline; 4],
     /// The final pass per blur plan shape: (Gaussian count, narrow mask) as specialisation
     /// constants (final.comp), one pipeline for each shape an object's size class has.
     finals: Vec<((u32, u32), Pipeline)>,
@@ -378,7 +379,12 @@ impl FastPipelines {
         Ok(FastPipelines {
             gbuffer,
             irradiance: Pipeline::compute_specialized(ctx, irradiance, "tsd_irradiance_tiled.pipeline", &[lights])?,
-            chain: Pipeline::compute(ctx, shaders::TSD_CHAIN_COMP, "tsd_chain.pipeline")?,
+            chain: [
+                Pipeline::compute(ctx, shaders::TSD_CHAIN_COMP, "tsd_chain.pipeline")?,
+                Pipeline::compute(ctx, shaders::TSD_CHAIN_S2_COMP, "tsd_chain_s2.pipeline")?,
+                Pipeline::compute(ctx, shaders::TSD_CHAIN_S4_COMP, "tsd_chain_s4.pipeline")?,
+                Pipeline::compute(ctx, shaders::TSD_CHAIN_S8_COMP, "tsd_chain_s8.pipeline")?,
+            ],
             finals,
             visibility,
             scatter: Pipeline::compute(ctx, shaders::TSD_CULL_SCATTER_COMP, "tsd_cull_scatter.pipeline")?,
@@ -598,7 +604,15 @@ impl Pass for ChainPass<'_> {
         v
     }
     fn record(&self, rec: &mut Recorder, io: &TiledIo) -> VkResult<()> {
-        let p = &self.pipelines.chain;
+        // Input texels between neighbouring outputs (the plan's shifts: powers of two).
+        let stride = (self.push.out_scale / self.push.in_scale).round() as u32;
+        let p = match stride {
+            1 => &self.pipelines.chain[0],
+            2 => &self.pipelines.chain[1],
+            4 => &self.pipelines.chain[2],
+            8 => &self.pipelines.chain[3],
+            _ => return Err(VkError::Other(format!("{}: no chain pipeline for stride {stride}", self.name))),
+        };
         let linear = &io.samplers.linear;
         rec.bind_pipeline(p);
         rec.push_descriptors(
