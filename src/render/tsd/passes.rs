@@ -266,7 +266,8 @@ impl Pass for BlurPass<'_> {
 // The optimised path (src/render/tsd/adaptive.rs, plan.rs): culled, tiled, multiresolution.
 //
 // - `tsd.visibility` (graphics): every object from the camera at a fraction of the camera's
-//   size, writing map coordinate + object and world position (visibility.rs).
+//   size, writing map coordinate + object, footprint and, with translucency, world position
+//   (visibility.rs).
 // - `tsd.gbuffer[o]` (graphics, once per size class): the texture-space G-buffer.
 // - `tsd.cull[o].*` (compute): mark the cells of the visibility grid the camera sees (and the
 //   back points of the translucency term), their distance field, the tile lists of this frame.
