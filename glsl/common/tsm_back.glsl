@@ -1,7 +1,8 @@
 // The back point of a thin part, from the translucent shadow maps (d'Eon et al. 2007, modified
 // TSM). Needs frame.glsl, lights.glsl, tsm.glsl and the samplers tsm_uv_object (whose w is
-// the distance to the light) and tsm_normal (one per light). Shared by the per-pixel term (surface.frag, TSM_BACK) and the
-// texture-space one (tsd/irradiance.comp, TSM), so the two differ only in where they evaluate.
+// the distance to the light) and tsm_normal (one per light). Shared by the per-pixel term
+// (surface.frag, TSM_BACK) and the texture-space one (tsd/irradiance.comp, TSM), so the two
+// differ only in where they evaluate.
 #ifndef LUCENT_TSM_BACK_GLSL
 #define LUCENT_TSM_BACK_GLSL
 

@@ -199,6 +199,12 @@ impl LightView {
         self.position.as_ref().expect("light-view maps made with Contents::Flux or FluxHierarchy")
     }
 
+    /// The capture's colour targets in attachment order (position and flux where the maps have
+    /// them), as `LightViewPipelines::new`'s formats and capture.frag's outputs.
+    pub(crate) fn colour_targets(&self) -> Vec<&Image> {
+        self.position.iter().chain([&self.uv_object, &self.normal]).chain(&self.flux).collect()
+    }
+
     /// The flux map, which every technique but texture-space diffusion's translucency asks for.
     pub fn flux(&self) -> &Image {
         self.flux.as_ref().expect("light-view maps made with Contents::Flux or FluxHierarchy")

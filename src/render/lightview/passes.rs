@@ -96,9 +96,7 @@ impl Pass for CapturePass<'_> {
     fn accesses<'a>(&'a self, io: &CaptureIo<'a>) -> Vec<Access<'a>> {
         let v = self.view;
         let mut a = io.shading.accesses(Stages::GRAPHICS);
-        for i in v.position.iter().chain([&v.uv_object, &v.normal]).chain(&v.flux) {
-            a.push(Access::write(i, Usage::ColorAttachment));
-        }
+        a.extend(v.colour_targets().into_iter().map(|i| Access::write(i, Usage::ColorAttachment)));
         a.push(Access::write(&v.depth, Usage::DepthAttachment));
         a
     }
@@ -106,9 +104,7 @@ impl Pass for CapturePass<'_> {
     fn record(&self, rec: &mut Recorder, io: &CaptureIo) -> VkResult<()> {
         let v = self.view;
         let clear = Some([0.0; 4]);
-        let mut targets: Vec<_> = v.position.iter().map(|p| (p, clear)).collect();
-        targets.extend([(&v.uv_object, clear), (&v.normal, clear)]);
-        targets.extend(v.flux.iter().map(|f| (f, clear)));
+        let targets: Vec<_> = v.colour_targets().into_iter().map(|i| (i, clear)).collect();
         rec.begin_rendering(&targets, Some((&v.depth, Some(1.0))));
         let p = &self.pipelines.capture;
         rec.bind_pipeline(p);

@@ -345,12 +345,7 @@ impl FastPipelines {
                 }),
                 vertex_stride: stride,
                 attributes: attrs,
-                // The world position only with translucency (VisibilityTargets).
-                color_formats: [super::visibility::MAP_FORMAT]
-                    .into_iter()
-                    .chain(translucency.then_some(super::visibility::WORLD_FORMAT))
-                    .chain([super::visibility::FOOTPRINT_FORMAT])
-                    .collect(),
+                color_formats: super::visibility::colour_formats(translucency),
                 depth_format: Some(super::visibility::DEPTH_FORMAT),
                 cull: raw::CullModeFlags::NONE,
                 depth_test: true,

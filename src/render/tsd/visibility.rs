@@ -74,6 +74,17 @@ impl VisibilityTargets {
             )?,
         })
     }
+
+    /// The colour targets in attachment order ([`colour_formats`]).
+    fn colour(&self) -> Vec<&Image> {
+        [&self.map].into_iter().chain(&self.world).chain([&self.footprint]).collect()
+    }
+}
+
+/// The pre-pass's colour formats in attachment order: the world position only with
+/// translucency (as `VisibilityTargets::new` makes them, and the shader variants write them).
+pub fn colour_formats(world: bool) -> Vec<raw::Format> {
+    [MAP_FORMAT].into_iter().chain(world.then_some(WORLD_FORMAT)).chain([FOOTPRINT_FORMAT]).collect()
 }
 
 /// The pre-pass size for camera passes of `width` x `height`.
@@ -95,9 +106,7 @@ impl Pass for VisibilityPass<'_> {
     fn accesses<'a>(&'a self, io: &ShadingInputs<'a>) -> Vec<Access<'a>> {
         let t = self.targets;
         let mut v = vec![Access::read(io.uniforms, Usage::Uniform(Stages::GRAPHICS))];
-        for i in [&t.map].into_iter().chain(&t.world).chain([&t.footprint]) {
-            v.push(Access::write(i, Usage::ColorAttachment));
-        }
+        v.extend(t.colour().into_iter().map(|i| Access::write(i, Usage::ColorAttachment)));
         v.push(Access::write(&t.depth, Usage::DepthAttachment));
         v
     }
@@ -105,8 +114,7 @@ impl Pass for VisibilityPass<'_> {
         let p = &self.pipelines.visibility;
         let t = self.targets;
         let clear = Some([0.0; 4]);
-        // As the pipeline's attachments (FastPipelines::new): the world position with translucency.
-        let targets: Vec<_> = [&t.map].into_iter().chain(&t.world).chain([&t.footprint]).map(|i| (i, clear)).collect();
+        let targets: Vec<_> = t.colour().into_iter().map(|i| (i, clear)).collect();
         rec.begin_rendering(&targets, Some((&t.depth, Some(1.0))));
         rec.bind_pipeline(p);
         rec.push_descriptors(p, &[Bind::new("frame", Descriptor::Uniform(io.uniforms))])?;
