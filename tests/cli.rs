@@ -147,6 +147,12 @@ fn output_names_must_match_their_formats() {
         (vec!["-o", "tests/output/cli/never.exr"], "--exr FILE.exr"),
         (vec!["-o", "tests/output/cli/never_exr.png", "--exr", "tests/output/cli/never.png"], "must name a .exr"),
     ] {
+        // Files a run that did write them left behind would make the last check pass or fail
+        // for the wrong reason.
+        let outputs: Vec<&str> = args.iter().copied().filter(|a| a.starts_with("tests/output/")).collect();
+        for f in &outputs {
+            let _ = std::fs::remove_file(f);
+        }
         let o = lucent().args(["render"]).args(&args).output().unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{args:?}: {stderr}");
@@ -154,7 +160,9 @@ fn output_names_must_match_their_formats() {
             stderr.contains(needle) && stderr.contains("never.") && !stderr.contains("panicked"),
             "{args:?}: {stderr}"
         );
-        assert!(!std::path::Path::new(args[1]).exists(), "{args:?}: nothing is written");
+        for f in &outputs {
+            assert!(!std::path::Path::new(f).exists(), "{args:?}: nothing is written ({f})");
+        }
     }
 }
 
