@@ -139,6 +139,24 @@ fn mesh_without_uvs_under_tsd_names_both_fixes() {
     assert_eq!(stderr.lines().filter(|l| !l.trim().is_empty()).count(), 1, "{stderr}");
 }
 
+/// A light-view map whose sample nodes would not fit one storage buffer (128 MiB, what every
+/// Vulkan device binds) is refused with one line naming the limit and the size that fits; at
+/// 2048^2 each light's hierarchy is 5.6 million nodes. (Before, such a map was bound past the
+/// device's limit, which only the validation layer reported.)
+#[test]
+fn a_light_view_map_too_large_for_splatting_is_a_clear_error() {
+    let o = lucent()
+        .args(["render", "scenes/spheres.toml", "--technique", "splat-hier", "--light-view-resolution", "2048"])
+        .args(["-o", "tests/output/cli/never.png"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("128 MiB") && stderr.contains("--light-view-resolution 1024"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(stderr.lines().filter(|l| !l.trim().is_empty()).count(), 1, "{stderr}");
+}
+
 /// Output names whose extension is not the format written are refused before rendering, with
 /// one line naming the file and the option that writes the other format.
 #[test]

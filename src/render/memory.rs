@@ -192,7 +192,8 @@ pub fn estimate(scene: &Scene, options: &RenderOptions) -> MemoryEstimate {
             .count() as u64;
         let levels = if hier { splat_size.trailing_zeros() + 1 } else { 1 };
         let nodes = forests * (0..levels).map(|l| ((splat_size >> l) as u64).pow(2)).sum::<u64>();
-        let splats = nodes.max(1) * SPLAT_BYTES * if hier { 2 } else { 1 } + if hier { 0 } else { SPLAT_BYTES };
+        let capacity = super::splat::splat_capacity(nodes) as u64;
+        let splats = capacity * SPLAT_BYTES * if hier { 2 } else { 1 } + if hier { 0 } else { SPLAT_BYTES };
         push(format!("splat nodes and splats ({nodes} nodes)"), nodes.max(1) * NODE_BYTES + splats);
         let mut targets = image(cw, ch, GBUFFER_FORMAT) + image(cw, ch, DEPTH_FORMAT) + image(cw, ch, ACCUM_FORMAT);
         if hier && options.splat.low_resolution {

@@ -58,6 +58,16 @@ pub const GBUFFER_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 /// The low-resolution target's pixel size in camera-target pixels.
 pub const LOW_FACTOR: u32 = 2;
 
+/// The largest storage-buffer range every Vulkan device binds (the spec's minimum of
+/// `maxStorageBufferRange`): each light's nodes live in a buffer of their own within it, and the
+/// splat buffers hold at most this many bytes (the cut reports splats over their capacity).
+pub const STORAGE_RANGE: u64 = 1 << 27;
+
+/// Splats the splat buffers hold for `nodes` nodes in all: one per node, within STORAGE_RANGE.
+pub fn splat_capacity(nodes: u64) -> u32 {
+    nodes.clamp(1, STORAGE_RANGE / SPLAT_BYTES) as u32
+}
+
 /// The default cluster threshold.
 pub const DEFAULT_THRESHOLD: f32 = 1.0;
 
@@ -139,7 +149,8 @@ pub struct SplatTechnique {
     forests: Vec<Forest>,
     /// `TsdParams` per draw index (storage).
     materials: Buffer,
-    nodes: Buffer,
+    /// One per light (forest).
+    nodes: Vec<Buffer>,
     /// Full- and low-resolution indirect arguments and splats.
     args: [Buffer; 2],
     splats: [Buffer; 2],
@@ -186,24 +197,34 @@ impl SplatTechnique {
             raw::BufferUsageFlags::STORAGE_BUFFER,
             "splat.materials",
         )?;
+        use raw::BufferUsageFlags as B;
         let mut forests = Vec::new();
-        let mut offset = 0u32;
+        let mut nodes = Vec::new();
         for (k, v) in maps.views.iter().enumerate() {
             let levels = if hierarchical { v.size.trailing_zeros() + 1 } else { 1 };
-            let nodes: u32 = (0..levels).map(|l| (v.size >> l) * (v.size >> l)).sum();
-            forests.push(Forest { view: k, size0: v.size, levels, offset, nodes });
-            offset += nodes;
+            let count: u32 = (0..levels).map(|l| (v.size >> l) * (v.size >> l)).sum();
+            let bytes = count as u64 * NODE_BYTES;
+            if bytes > STORAGE_RANGE {
+                return Err(VkError::Other(format!(
+                    "{name} at {}² light-view texels: light #{}'s nodes need {} MiB, over the {} MiB that every \
+                     Vulkan device can bind as one storage buffer; use --light-view-resolution {} or less",
+                    v.size,
+                    v.light_index + 1,
+                    bytes >> 20,
+                    STORAGE_RANGE >> 20,
+                    v.size / 2
+                )));
+            }
+            forests.push(Forest { view: k, size0: v.size, levels, offset: 0, nodes: count });
+            nodes.push(Buffer::new(
+                ctx,
+                bytes.max(NODE_BYTES),
+                B::STORAGE_BUFFER,
+                MemoryLocation::GpuOnly,
+                "splat.nodes",
+            )?);
         }
-        let total_nodes = offset.max(1);
-        use raw::BufferUsageFlags as B;
-        let nodes = Buffer::new(
-            ctx,
-            total_nodes as u64 * NODE_BYTES,
-            B::STORAGE_BUFFER,
-            MemoryLocation::GpuOnly,
-            "splat.nodes",
-        )?;
-        let capacity = total_nodes;
+        let capacity = splat_capacity(forests.iter().map(|f| f.nodes as u64).sum());
         let args_usage = B::STORAGE_BUFFER | B::INDIRECT_BUFFER | B::TRANSFER_DST | B::TRANSFER_SRC;
         let args = [
             Buffer::new(ctx, ARGS_BYTES, args_usage, MemoryLocation::GpuOnly, "splat.args.full")?,
@@ -368,18 +389,19 @@ impl SubsurfaceTechnique for SplatTechnique {
             let v = &self.maps.views[f.view];
             cx.runner.run(
                 cx.rec,
-                &LeavesPass { pipelines: p, view: v, forest: f, nodes: &self.nodes },
+                &LeavesPass { pipelines: p, view: v, forest: f, nodes: &self.nodes[f.view] },
                 &&cx.samplers.nearest,
             )?;
             for l in 1..f.levels {
-                cx.runner.run(cx.rec, &BuildPass { pipelines: p, forest: f, level: l, nodes: &self.nodes }, &())?;
+                let build = BuildPass { pipelines: p, forest: f, level: l, nodes: &self.nodes[f.view] };
+                cx.runner.run(cx.rec, &build, &())?;
             }
         }
         for f in &self.forests {
             let cut = CutPass {
                 pipelines: p,
                 forest: f,
-                nodes: &self.nodes,
+                nodes: &self.nodes[f.view],
                 materials: &self.materials,
                 args: &self.args,
                 splats: &self.splats,

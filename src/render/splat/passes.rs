@@ -3,9 +3,9 @@
 //! - `splat.reset`: the indirect arguments back to no instances. Writes: both argument buffers
 //!   (TransferDst).
 //! - `splat.leaves[i]` (compute): level 0 of light i's hierarchy from its light-view maps.
-//!   Reads: position, UV/object, normal, flux maps (SampledCompute). Writes: the node buffer.
+//!   Reads: position, UV/object, normal, flux maps (SampledCompute). Writes: light i's node buffer.
 //! - `splat.build[i].l` (compute, `splat-hier`): level l from level l - 1. Reads and writes the
-//!   node buffer (storage, read-modify-write).
+//!   light's node buffer (storage, read-modify-write).
 //! - `splat.cut[i]` (compute): the cut into the splat buffers and their indirect arguments.
 //!   Reads: nodes, materials (storage), frame uniforms. Writes: splats and arguments (atomics).
 //! - `splat.gbuffer` (graphics): every object's surface position and index from the camera.
