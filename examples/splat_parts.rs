@@ -1,5 +1,5 @@
 //! Which part of splat-hier's error at coarse cluster thresholds comes from what: each run
-//! switches one part off (the low-resolution target, the local band, the blended cut) and
+//! switches one part off (the low-resolution target, the near field, the blended cut) and
 //! prints the splat count and the relative RMSE against flat splatting of the same 1024^2
 //! samples. The issue-11 closing note quotes its output.
 //!
@@ -30,7 +30,7 @@ fn main() -> anyhow::Result<()> {
     let parts: [(&str, Tweak); 4] = [
         ("default", |_| {}),
         ("no low-resolution target", |o| o.splat.low_resolution = false),
-        ("no local band", |o| o.splat.local_narrow = false),
+        ("no near field", |o| o.splat.near_field = false),
         ("hard cut (no blending)", |o| o.splat.hard_cut = true),
     ];
     for threshold in [4.0f32, 16.0] {

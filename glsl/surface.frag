@@ -71,9 +71,10 @@ layout(set = 0, binding = 8) uniform sampler2D splat_low;
 layout(set = 0, binding = 9) uniform sampler2D gbuffer_full;
 layout(set = 0, binding = 10) uniform sampler2D gbuffer_low;
 layout(set = 0, binding = 11, std140) uniform SplatView {
-    vec4 splat_view;  // x: low-resolution factor (0: none); y: 1 if sub-pixel Gaussians are local;
-                      // z: the cluster threshold (for local_scale)
+    vec4 splat_view;  // x: low-resolution factor (0: none); y: 1 with the near field
 };
+// The near field's exitance (splat/near.comp): the narrow Gaussians' share, gathered.
+layout(set = 0, binding = 12) uniform sampler2D splat_near;
 #endif
 
 #ifdef TSM_BACK
@@ -200,29 +201,16 @@ vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_t
 #endif
 
 #ifdef SPLAT
-// The weights of the Gaussians narrower than a pixel (their local share): their exitance is
-// taken from the irradiance at the point (computed with the lights below, as the light-view
-// samples compute it: shadowed, Fresnel-transmitted, with the pre-scatter albedo), and the
-// splats carry the rest.
-vec3 local_weights(vec3 world) {
-    vec3 w = vec3(0.0);
-    if (splat_view.y < 0.5) {
-        return w;
-    }
-    float spx = frame.ambient.w * distance(frame.camera_position.xyz, world) * local_scale(splat_view.z);
-    for (int k = 0; k < int(tsd.params.x); k++) {
-        w += tsd.weights[k].rgb * local_share(sqrt(tsd.weights[k].a), spx);
-    }
-    return w;
-}
-
-// The splatted exitance at this pixel: the full-resolution splats plus the low-resolution ones,
-// upsampled from the 2x2 low-resolution texels around the pixel with weights that fall off with
-// the distance between their surface points and this one (and are zero across objects), so wide
-// scattering does not bleed over silhouettes.
+// The splatted exitance at this pixel: the near field and the full-resolution splats plus the
+// low-resolution ones, upsampled from the 2x2 low-resolution texels around the pixel with
+// weights that fall off with the distance between their surface points and this one (and are
+// zero across objects), so wide scattering does not bleed over silhouettes.
 vec3 splat_exitance() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     vec3 m = texelFetch(splat_full, p, 0).rgb;
+    if (splat_view.y > 0.5) {
+        m += texelFetch(splat_near, p, 0).rgb;
+    }
     float f = splat_view.x;
     if (f < 1.0) {
         return m;
@@ -316,7 +304,6 @@ void main() {
     }
 #ifdef SPLAT
     vec3 exitance = splat_exitance();
-    vec3 local_w = local_weights(in_world);
 #else
     vec3 exitance = gathered_exitance(in_world);
 #endif
@@ -346,10 +333,6 @@ void main() {
         }
 #else
         float sh = shadow_at(i, in_world, s.n);
-#endif
-#ifdef SPLAT
-        // The sub-pixel Gaussians' exitance: their weights times the irradiance that entered.
-        color += local_w * e * sh * n_dot_l * sss_entry(n_dot_l, s.spec_scale, s.roughness) * s.albedo * t_out / PI;
 #endif
 #if defined(TSD) || defined(TSD_TEXTURE) || defined(TSM_GATHER) || defined(SPLAT)
         color += e * sh * vec3(spec);

@@ -91,12 +91,19 @@ fn moved_lights_render_like_a_renderer_made_with_them() {
 
 /// Hierarchical splatting's cluster threshold is a tunable: the panel shows it, and setting it
 /// renders what a renderer made with that threshold renders. The other techniques have none.
+/// (Without the near field: at 96 x 72 it would gather every Gaussian, and the cut, which the
+/// threshold moves, would splat none.)
 #[test]
 fn the_cluster_threshold_is_a_live_setting_of_hierarchical_splatting() {
     let ctx = common::validated_context();
     {
         let scene = Scene::default_scene();
-        let mut live = Renderer::new(&ctx, &scene, options(&scene, Technique::SplatHier)).unwrap();
+        let splat_hier = || {
+            let mut o = options(&scene, Technique::SplatHier);
+            o.splat.near_field = false;
+            o
+        };
+        let mut live = Renderer::new(&ctx, &scene, splat_hier()).unwrap();
         let t = live.tunables();
         assert_eq!(t.len(), 1, "{t:?}");
         assert_eq!((t[0].name, t[0].value), ("cluster_threshold", lucent::render::splat::DEFAULT_THRESHOLD));
@@ -105,7 +112,7 @@ fn the_cluster_threshold_is_a_live_setting_of_hierarchical_splatting() {
         assert_eq!(live.tunables()[0].value, 3.0);
         let after = live.render().unwrap();
         assert_ne!(before.ldr_rgba8, after.ldr_rgba8, "a coarser cut changes the image");
-        let mut o = options(&scene, Technique::SplatHier);
+        let mut o = splat_hier();
         o.splat.threshold = 3.0;
         let expected = Renderer::new(&ctx, &scene, o).unwrap().render().unwrap();
         assert!(after.ldr_rgba8 == expected.ldr_rgba8, "the live threshold differs from a new renderer's");

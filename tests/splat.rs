@@ -87,10 +87,17 @@ fn options(scene: &Scene, technique: Technique) -> RenderOptions {
 /// hierarchical splatting. The spot's light arrives within 3 degrees of the normal, where the
 /// entry gain differs from 1 by under 0.1 %.
 fn render(scene: &Scene, technique: Technique) -> (RenderedImage, Vec<f32>, Vec3) {
+    render_sized(scene, technique, scene.width)
+}
+
+/// `render` at `size` x `size` pixels.
+fn render_sized(scene: &Scene, technique: Technique, size: u32) -> (RenderedImage, Vec<f32>, Vec3) {
     let ctx = common::validated_context();
     let log = ctx.validation_log();
     let out = {
-        let mut r = Renderer::new(&ctx, scene, options(scene, technique)).unwrap();
+        let mut o = options(scene, technique);
+        (o.width, o.height) = (size, size);
+        let mut r = Renderer::new(&ctx, scene, o).unwrap();
         let mut img = r.render().unwrap();
         common::divide_exit_model(&mut img, scene, 0, Vec3::Y);
         let accum: Vec<f32> = img.hdr_rgba32f.iter().map(|v| v * std::f32::consts::PI).collect();
@@ -169,8 +176,12 @@ fn exitance_at(accum: &[f32], w: u32, x: u32, y: u32) -> Vec3 {
 const ENERGY_TOL: f32 = 0.015;
 
 fn check_energy(technique: Technique) {
+    check_energy_sized(technique, 256, ENERGY_TOL);
+}
+
+fn check_energy_sized(technique: Technique, size: u32, tol: f32) {
     let scene = slab_scene(spot(), SPOT_INTENSITY);
-    let (img, accum, flux) = render(&scene, technique);
+    let (img, accum, flux) = render_sized(&scene, technique, size);
     let (w, h) = (img.width, img.height);
     let mut sum = Vec3::ZERO;
     for y in 0..h - 1 {
@@ -180,8 +191,9 @@ fn check_energy(technique: Technique) {
     }
     let want = total_weight() * flux;
     let rel = ((sum - want) / want).abs().max_element();
+    eprintln!("{technique:?} at {size}^2: splatted flux {sum:?} W, samples' flux x sum(w) {want:?} W");
     assert!(
-        rel < ENERGY_TOL,
+        rel < tol,
         "{technique:?}: splatted flux {sum:?} W, samples' flux x sum(w) {want:?} W (rel. error {rel:.4})"
     );
 }
@@ -205,8 +217,12 @@ fn hierarchical_splats_conserve_the_samples_energy() {
 /// in the profile) and the half-resolution accumulation of the widest Gaussian, upsampled.
 /// exp(-r^2 / v) instead of exp(-r^2 / 2v) halves every variance and lands far outside.
 fn check_profile(technique: Technique, tol: f32) {
+    check_profile_sized(technique, 256, tol);
+}
+
+fn check_profile_sized(technique: Technique, size: u32, tol: f32) {
     let scene = slab_scene(spot(), SPOT_INTENSITY);
-    let (img, accum, _) = render(&scene, technique);
+    let (img, accum, _) = render_sized(&scene, technique, size);
     let (w, h) = (img.width, img.height);
     let bin = 1.0f32;
     let mut acc = vec![(0.0f32, Vec3::ZERO, 0u32); 9];
@@ -232,6 +248,7 @@ fn check_profile(technique: Technique, tol: f32) {
         worst = worst.max(err);
         report += &format!("r {r:5.2} mm: got {got:.4} want {want:.4} err {err:.3}\n");
     }
+    eprintln!("{technique:?} at {size}^2:\n{report}");
     assert!(worst < tol, "{technique:?}: radial exitance off by {worst:.3} of the peak (tolerance {tol}):\n{report}");
 }
 
@@ -243,6 +260,26 @@ fn flat_splat_profile_in_mm_matches_the_gaussians() {
 #[test]
 fn hierarchical_splat_profile_in_mm_matches_the_gaussians() {
     check_profile(Technique::SplatHier, 0.05);
+}
+
+/// The near field alone: at 64 x 64 the pixels are 0.66 mm, so all three Gaussians (0.76, 1.5
+/// and 3 pixels) are gathered from the entering irradiance (splat.glsl `near_share`: up to 4
+/// pixels) and none is splatted. Tolerance 3 % of the peak (measured 1.8 %): the exitance is
+/// sampled at 0.66 mm pixels, so a 1 mm ring holds one or two pixels across a steep profile,
+/// and the gather samples the spot's 2.6 mm disc of irradiance at those pixels. Gathering with
+/// half the variance is off by 18 %.
+#[test]
+fn near_field_profile_in_mm_matches_the_gaussians() {
+    check_profile_sized(Technique::SplatHier, 64, 0.03);
+}
+
+/// The near field's energy at 64 x 64 (as above), within ENERGY_TOL (measured 0.2 %): the gather
+/// is normalised per pixel, which conserves the flux where the pixels' areas on the plane are
+/// equal (within 0.2 % over the spot, the camera looking straight down). At 256 x 256 the
+/// narrowest Gaussian is gathered and the others splatted, which the energy test above checks.
+#[test]
+fn near_field_conserves_the_entering_energy() {
+    check_energy_sized(Technique::SplatHier, 64, ENERGY_TOL);
 }
 
 /// A uniformly lit plane returns E sum(w) as its exitance (away from its edges), and the final
@@ -287,6 +324,9 @@ fn frames_under_a_turning_light(
         o.splat.resolution = Some(256);
         o.splat.hard_cut = hard_cut;
         o.splat.threshold = threshold;
+        // At this size the near field would take every Gaussian (it has no cut to pop: each
+        // pixel's gather follows the light continuously); without it the cut carries them all.
+        o.splat.near_field = false;
         let mut r = Renderer::new(&ctx, &scene, o).unwrap();
         images.push(r.render().unwrap().hdr_rgba32f);
     }
@@ -316,9 +356,11 @@ fn cut_jumps(flat: &[Vec<f32>], hier: &[Vec<f32>]) -> Vec<f64> {
 
 /// Stability: with the light turning slowly (0.25 degrees per frame) at a coarse threshold (8),
 /// the clustering's error changes by at most 0.3 % of the mean radiance per frame (below an
-/// 8-bit output step at mid-grey); measured 0.18 %. The cut's nodes blend in and out (weights
+/// 8-bit output step at mid-grey); measured 0.25 %. The cut's nodes blend in and out (weights
 /// s(node) - s(parent)) and stand for their children with moment-matched spread. An
-/// all-or-nothing cut of unspread nodes at threshold 64 jumps by 0.46 % and fails this.
+/// all-or-nothing cut (`SplatSettings::hard_cut`) jumps by 0.33 % at threshold 8 and 1.0 % at 64,
+/// and fails this. The near field is off here: at this size it would take every Gaussian, and
+/// it has no cut to pop.
 #[test]
 fn hierarchical_splats_do_not_flicker_as_the_light_moves() {
     let flat = frames_under_a_turning_light(Technique::Splat, 0.0, false, 0.25, 6);
@@ -354,12 +396,14 @@ fn render_with(scene: &Scene, technique: Technique, w: u32, h: u32, samples: u32
 }
 
 /// Agreement on the marble bust (192 x 256, 2.7 mm per pixel): hierarchical splatting at its
-/// default threshold and flat splatting of the same 512^2 samples agree within 3 % relative RMSE
-/// (measured: 1.7 %). The cut merges nodes within a pixel or within the threshold's share of a
-/// Gaussian's variance, with moment-matched spread; Gaussians under 0.3 pixel come from the
-/// irradiance at the pixel, where flat splatting widens them to half a pixel (at 5.4 mm per pixel
-/// that difference alone is 4.7 %, and there the hierarchical result is the one closer to
-/// texture-space diffusion: 7.3 % against 9.2 %).
+/// default threshold and flat splatting of the same 512^2 samples agree within 7 % relative RMSE
+/// (measured: 5.3 %). At this size every Gaussian of the marble (6.5 mm at most) is within the
+/// near field's 4 pixels, so splat-hier gathers the camera's pixels where flat splatting sums
+/// the light's samples: they differ at silhouettes (the gather extrapolates the seen side over
+/// the rim) and in how each samples shadow edges and the normal map. Each is as far from the
+/// texture-space reference path (`lucent render --technique tsd --tsd-reference` at this size:
+/// 5.7 % flat, 6.0 % hierarchical) as from the other. Splatting the near field's Gaussians
+/// twice (near field and splats) is 109 % off and fails.
 #[test]
 fn hierarchical_and_flat_splats_agree_on_the_marble_bust() {
     let scene = common::load_scene_with_uvs("scenes/marble.toml");
@@ -367,11 +411,11 @@ fn hierarchical_and_flat_splats_agree_on_the_marble_bust() {
     let hier = render_with(&scene, Technique::SplatHier, 192, 256, 512);
     let e = rel_rmse(&hier, &flat);
     eprintln!("marble bust: splat-hier against flat splatting, relative RMSE {e:.4}");
-    assert!(e < 0.03, "splat-hier and splat differ by {e:.4} relative RMSE");
+    assert!(e < 0.07, "splat-hier and splat differ by {e:.4} relative RMSE");
 }
 
 /// On convex, front-lit spheres (no ground), both splat techniques agree with texture-space
-/// diffusion within 3 % relative RMSE (measured: 0.9 % flat, 1.1 % hierarchical). The three compute the same
+/// diffusion within 3 % relative RMSE (measured: 0.8 % flat, 2.1 % hierarchical). The three compute the same
 /// sum of Gaussians from the same irradiance; they differ in where they measure distance (3D
 /// against along the surface: on a 20 mm sphere the chord is shorter than the arc by under
 /// 1 % within the widest Gaussian's 3 sigma), in sampling (light-view texels against UV texels)
@@ -419,12 +463,12 @@ fn render_counting(
 
 /// The cluster threshold is a knob with reach. On the marble bust's face (192 x 256 at 0.9 mm per
 /// pixel, as the full-size scene; 512^2 samples, 1.3 mm apart) threshold 16 draws under 0.65 of
-/// the default threshold's splats (measured: 0.56; both counts are of the splats in view: the face
-/// alone draws under half of the bust's) within 8 % relative RMSE of flat splatting of the same samples
-/// (measured: 6.2 %; the full-size sweep, `lucent bench scenes/marble.toml --splat-sweep`, puts
-/// flat splatting of a quarter of the samples at 5.2 %). Gaussians in the band between local and
-/// splatted must not pin the cut to pixel-sized nodes: when the pixel limit did not scale with
-/// the threshold (and the local band did not move with it), threshold 16 drew 0.75 of them.
+/// the default threshold's splats (measured: 0.17, 2,284 of 13,826; both counts are of the splats
+/// in view: the face alone draws under half of the bust's) within 8 % relative RMSE of flat
+/// splatting of the same samples (measured: 5.1 %; the full-size sweep, `lucent bench
+/// scenes/marble.toml --splat-sweep`, puts flat splatting of a quarter of the samples at 7.5 %).
+/// Only the marble's widest Gaussian is splatted here (the near field takes the others), so the
+/// threshold moves its clusters alone.
 #[test]
 fn a_coarse_cluster_threshold_draws_far_fewer_splats() {
     let scene = marble_face();

@@ -8,6 +8,8 @@
 // chain from a sample to the root these sum to s_k(leaf) = 1, so each sample's energy is counted
 // exactly once per Gaussian, and a cut that moves as the light moves blends instead of popping.
 // Gaussians wide against the low-resolution target's pixels go into the low-resolution splats.
+// With the near field, the Gaussians up to a few pixels wide (near_share) are gathered per pixel
+// instead (near.comp), except from the leaves the camera does not see; the cut splats the rest.
 // Flat splatting (Shah et al.) is the same with every leaf taking every Gaussian.
 layout(local_size_x = 64) in;
 #include "frame.glsl"
@@ -30,6 +32,8 @@ layout(set = 0, binding = 5, std430) buffer LowArgs {
 layout(set = 0, binding = 6, std430) writeonly buffer LowSplats {
     Splat low_splats[];
 };
+// The camera's G-buffer (xyz: position, mm; w: object + 1), with the near field: what it gathers.
+layout(set = 0, binding = 7) uniform sampler2D gbuffer;
 layout(push_constant) uniform Push {
     uint levels;          // 1 for flat splatting
     uint size0;           // level 0 size (nodes per side)
@@ -40,7 +44,7 @@ layout(push_constant) uniform Push {
     float low_sigma;      // a Gaussian goes low-resolution when its sigma spans this many low pixels
     uint flat_splats;     // 1: every leaf splats every Gaussian at full resolution
     uint hard_cut;        // 1: acceptance is 0 or 1 (for showing what the blending does)
-    uint local;           // 1: Gaussians narrower than a pixel come from the irradiance at the pixel
+    uint near;            // 1: the narrow Gaussians are gathered in the near field (near.comp)
     float cutoff;         // a Gaussian's splat ends where it falls below this fraction of its peak
     uint cull;            // 1: splats whose reach lies outside the view are not drawn
 } pc;
@@ -56,6 +60,40 @@ uint level_offset(uint l) {
         o += s * s;
     }
     return o;
+}
+
+// Whether the near field cannot gather a sample's light and its near Gaussians must be splatted:
+// the near field gathers from the surface the camera sees, so a sample on a face turned away
+// from the camera (the back of an ear lit from behind) is splatted from its leaf if the surface
+// of its object seen along its line of sight lies within `reach` of it (thin parts). Light
+// entering deeper behind the seen surface reaches nothing the near field's Gaussians could
+// carry it to.
+bool unseen_within_reach(Node n, float reach) {
+    vec3 p = n.pos_area.xyz;
+    vec4 c = frame.view_proj * vec4(p, 1.0);
+    if (c.w <= 0.0) {
+        return false;
+    }
+    vec2 ndc = c.xy / c.w;
+    if (any(greaterThan(abs(ndc), vec2(1.0)))) {
+        return false;
+    }
+    ivec2 size = textureSize(gbuffer, 0);
+    ivec2 q = clamp(ivec2((ndc * 0.5 + 0.5) * vec2(size)), ivec2(0), size - 1);
+    vec4 g = texelFetch(gbuffer, q, 0);
+    if (abs(g.w - 1.0 - n.info.x) > 0.25) {
+        return false;
+    }
+    // Seen: facing the camera and not behind the seen surface by more than a few pixels (the
+    // sample and the pixel's point lie a footprint apart on a slanted surface).
+    vec3 cam = frame.camera_position.xyz;
+    float spx = frame.ambient.w * max(c.w, 1.0);
+    float facing = dot(n.normal_r.xyz, normalize(cam - p));
+    bool seen = facing > 0.0 && distance(cam, p) - distance(cam, g.xyz) <= 3.0 * spx + 2.0 * n.normal_r.w;
+    // A face turned clearly away (the back of a thin part), not one grazing the line of sight:
+    // that lies just around a silhouette, where the near field's normalisation already
+    // extrapolates the seen side.
+    return !seen && facing < -0.25 && distance(g.xyz, p) <= reach;
 }
 
 // Acceptance of node n for Gaussian of variance v.
@@ -142,6 +180,19 @@ void main() {
     float wl[MAX_GAUSSIANS];
     bool any_f = false;
     bool any_l = false;
+    // Leaves the near field cannot gather splat their near share themselves (the widest near
+    // Gaussian's reach, with the pixel footprint).
+    bool splat_near = false;
+    if (pc.near != 0u && level == 0u) {
+        float spx = frame.ambient.w * depth;
+        float vnear = 0.0;
+        for (int k = 0; k < count; k++) {
+            if (near_share(k, sqrt(m.weights[k].a), spx) > 0.0) {
+                vnear = max(vnear, m.weights[k].a);
+            }
+        }
+        splat_near = vnear > 0.0 && unseen_within_reach(n, splat_reach(max(vnear, 0.25 * spx * spx), pc.cutoff, spx));
+    }
     for (int k = 0; k < MAX_GAUSSIANS; k++) {
         wf[k] = 0.0;
         wl[k] = 0.0;
@@ -157,8 +208,9 @@ void main() {
             float sp = has_parent ? accept(parent, v) : 0.0;
             w = max(s - sp, 0.0);
         }
-        if (pc.local != 0u) {
-            w *= 1.0 - local_share(sqrt(v), frame.ambient.w * depth * local_scale(pc.threshold));
+        if (pc.near != 0u) {
+            float ns = near_share(k, sqrt(v), frame.ambient.w * depth);
+            w = w * (1.0 - ns) + (splat_near ? ns : 0.0);
         }
         if (w < 1e-4) {
             continue;

@@ -42,23 +42,19 @@ float splat_weight(Splat s, int k) {
     return k < 4 ? s.weights0[k] : s.weights1[k - 4];
 }
 
-// The share of Gaussian k (of standard deviation sigma, mm) that hierarchical splatting takes
-// from the irradiance at the shading point instead of from splats, where the pixel footprint is
-// `spx` mm: all of it below 0.15 pixel, none above 0.3 pixel. Such a Gaussian moves light by
-// less than the pixel resolves, so its exitance is its weight times the irradiance there (a
-// wider one still softens shadow edges visibly: at half a pixel, 10 % relative RMSE on a bust
-// seen at 5 mm per pixel).
-float local_share(float sigma, float spx) {
-    return 1.0 - smoothstep(0.15 * spx, 0.3 * spx, sigma);
-}
+// The share of Gaussian k of a material (of standard deviation sigma, mm) that hierarchical
+// splatting gathers in its near field (near.comp) instead of splatting, where the pixel
+// footprint is `spx` mm: all of it up to 2 pixels, none beyond 2.5, and only for the material's
+// NEAR_GAUSSIANS narrowest (the near field's targets; the fits are sorted by width). Splatting
+// such a Gaussian needs clusters no larger than a pixel, about one splat per lit pixel;
+// gathered, it costs a few taps per pixel and no splat, and the clusters that splat the rest
+// grow with the wider Gaussians.
+const int NEAR_GAUSSIANS = 6;
+const float NEAR_FULL_PIXELS = 4.0;
+const float NEAR_NONE_PIXELS = 5.0;
 
-// The pixel footprint that `local_share` takes, in pixels, at cluster threshold t: a pixel up to
-// t = 1, then sqrt(t). The cut lets clusters grow to about 0.7 sqrt(t) pixels across against a
-// narrow Gaussian, and their moment-matched spread (sigma about half their radius) would blur it
-// more than it blurs light: a Gaussian narrower than that spread is closer to the truth taken
-// from the irradiance at the pixel than splatted from a cluster.
-float local_scale(float threshold) {
-    return max(1.0, sqrt(threshold));
+float near_share(int k, float sigma, float spx) {
+    return k < NEAR_GAUSSIANS ? 1.0 - smoothstep(NEAR_FULL_PIXELS * spx, NEAR_NONE_PIXELS * spx, sigma) : 0.0;
 }
 
 // The radius (mm) of the sphere around a splat outside which its Gaussians (the widest of

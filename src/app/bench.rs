@@ -251,10 +251,10 @@ pub fn format_table(r: &BenchReport, scene: &Scene) -> String {
                 }
             }
         }
-        let splat: Vec<&PassStats> = run.passes.iter().filter(|p| p.name.starts_with("splat.draw")).collect();
+        let splat: Vec<&PassStats> = run.passes.iter().filter(|p| is_splatting_pass(&p.name)).collect();
         if !splat.is_empty() {
             let med: f64 = splat.iter().map(|p| p.stats.median_ms).sum();
-            let _ = writeln!(s, "  {:<34} {med:>9.3}   (sum of the medians)", "splatting (splat.draw*)");
+            let _ = writeln!(s, "  {:<34} {med:>9.3}   (sum of the medians)", "splatting (splat.draw*, splat.near*)");
         }
         if run.memory_estimated_bytes > 0 {
             let _ = writeln!(
@@ -417,6 +417,12 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     drop(ctx);
     check_validation(&log)
+}
+
+/// The passes that a splat technique's splatting time sums: the splat draws and, for
+/// hierarchical splatting, the near field's gathers, which take the narrow Gaussians' part.
+pub fn is_splatting_pass(name: &str) -> bool {
+    name.starts_with("splat.draw") || name.starts_with("splat.near")
 }
 
 #[cfg(test)]

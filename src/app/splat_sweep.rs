@@ -5,8 +5,9 @@
 //! Flat splatting is then run with coarser sample sets (the dense size / 2, / 4, / 8) and
 //! splat-hier at the dense size with each cluster threshold. For every run: relative RMSE of the
 //! linear image against the reference over the covered pixels, splats drawn, and the splat
-//! passes' time (median over the timed frames of `splat.draw` + `splat.draw_low`, GPU
-//! timestamps: graphics work, which lavapipe times). At matched error means: for each flat run,
+//! passes' time (median over the timed frames of `splat.draw` + `splat.draw_low` and, for
+//! splat-hier, the near field's `splat.near_h` + `splat.near`; time every pass with
+//! `--serialize`, since lavapipe's timestamps miss compute work). At matched error means: for each flat run,
 //! the cheapest hierarchical run whose error is no larger.
 
 use std::path::Path;
@@ -14,7 +15,7 @@ use std::path::Path;
 use anyhow::{bail, Context as _, Result};
 use serde::Serialize;
 
-use super::bench::Stats;
+use super::bench::{is_splatting_pass, Stats};
 use super::cli::BenchArgs;
 use super::common::{check_validation, load_scene, open_device};
 use super::compare::{mask, metrics, Linear};
@@ -64,7 +65,7 @@ fn render_run(
     let mut last = None;
     for _ in 0..args.frames.max(1) {
         let img = r.render()?;
-        splat_ms.push(img.timings.iter().filter(|(n, _)| n.starts_with("splat.draw")).map(|(_, ms)| ms).sum());
+        splat_ms.push(img.timings.iter().filter(|(n, _)| is_splatting_pass(n)).map(|(_, ms)| ms).sum());
         frame_ms.push(img.timings.iter().map(|(_, ms)| ms).sum());
         last = Some(img);
     }

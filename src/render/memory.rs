@@ -182,7 +182,10 @@ pub fn estimate(scene: &Scene, options: &RenderOptions) -> MemoryEstimate {
         // As render::splat allocates them: the nodes of every light's forest (all levels with
         // the hierarchy), the splat buffers (full and low resolution) with one splat per node at
         // most, and the camera-size G-buffers and accumulation targets.
-        use super::splat::{ACCUM_FORMAT, GBUFFER_FORMAT, LOW_FACTOR, NODE_BYTES, SPLAT_BYTES};
+        use super::splat::{
+            ACCUM_FORMAT, ENTRY_FORMAT, GBUFFER_FORMAT, LOW_FACTOR, NEAR_FORMAT, NEAR_PARTS, NEAR_PART_FORMAT,
+            NODE_BYTES, SPLAT_BYTES,
+        };
         let hier = t == super::Technique::SplatHier;
         let forests = scene
             .lights
@@ -199,6 +202,11 @@ pub fn estimate(scene: &Scene, options: &RenderOptions) -> MemoryEstimate {
         if hier && options.splat.low_resolution {
             let (lw, lh) = (cw.div_ceil(LOW_FACTOR), ch.div_ceil(LOW_FACTOR));
             targets += image(lw, lh, GBUFFER_FORMAT) + image(lw, lh, ACCUM_FORMAT);
+        }
+        if hier && options.splat.near_field {
+            targets += image(cw, ch, ENTRY_FORMAT)
+                + NEAR_PARTS as u64 * image(cw, ch, NEAR_PART_FORMAT)
+                + image(cw, ch, NEAR_FORMAT);
         }
         push(format!("splat G-buffer and accumulation targets {cw}x{ch}"), targets);
     }

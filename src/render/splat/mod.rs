@@ -12,7 +12,9 @@
 //!   A compute pass selects, per Gaussian of the material, a soft cut through it into
 //!   indirect-draw buffers: nodes small against the Gaussian (or the pixel footprint) and
 //!   coherent stand for their children, with weights that sum to one along every chain, so each
-//!   sample's energy is counted exactly once and the cut blends as the light moves. Wide
+//!   sample's energy is counted exactly once and the cut blends as the light moves. Gaussians
+//!   up to about two pixels wide are not splatted: the near field gathers them per pixel from
+//!   the irradiance entering the pixels around it (glsl/splat/near.comp). Wide
 //!   Gaussians go to a half-resolution target that the resolve upsamples with weights from the
 //!   surface positions (no bleeding across objects or silhouettes). One knob,
 //!   `SplatSettings::threshold` (`--cluster-threshold`, scene key `cluster_threshold`), trades error
@@ -43,7 +45,8 @@ use crate::vk::{
     VkError, VkResult,
 };
 use passes::{
-    BuildPass, CutPass, DownsamplePass, DrawPass, GBufferPass, LeavesPass, ResetPass, SplatPipelines, StatsPass,
+    BuildPass, CutPass, DownsamplePass, DrawPass, GBufferPass, LeavesPass, NearPass, ResetPass, SplatPipelines,
+    StatsPass,
 };
 
 /// Bytes of one hierarchy node (glsl/splat/splat.glsl `Node`).
@@ -55,6 +58,13 @@ pub const ARGS_BYTES: u64 = 16 + 16 * 4;
 /// Exitance accumulation format (additive blending of many small contributions).
 pub const ACCUM_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 pub const GBUFFER_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
+/// Entering irradiance per pixel (the near field's input).
+pub const ENTRY_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
+/// The near field's exitance (a storage image).
+pub const NEAR_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
+/// Its row sums, one target per gathered Gaussian (glsl/splat/splat.glsl `NEAR_GAUSSIANS`).
+pub const NEAR_PARTS: usize = 6;
+pub const NEAR_PART_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
 /// The low-resolution target's pixel size in camera-target pixels.
 pub const LOW_FACTOR: u32 = 2;
 
@@ -75,10 +85,9 @@ pub const DEFAULT_THRESHOLD: f32 = 1.0;
 #[derive(Clone, Debug)]
 pub struct SplatSettings {
     /// Cluster threshold of `splat-hier`: how large a node may be against the Gaussian it
-    /// splats (as a fraction of its variance, the Gaussian taken as at least a pixel wide), how
-    /// much normal and flux variation it may hold, and up to what width (sqrt(threshold) times
-    /// the sub-pixel width, from 1) Gaussians come from the irradiance at the pixel. 0 keeps
-    /// every sample; larger is faster and coarser.
+    /// splats (as a fraction of its variance, the Gaussian taken as at least a pixel wide) and
+    /// how much normal and flux variation it may hold. 0 keeps every sample; larger is faster
+    /// and coarser.
     pub threshold: f32,
     /// Light-view map size for the splat techniques (default: the light's shadow-map size, at
     /// most 512: every texel is a sample).
@@ -91,10 +100,10 @@ pub struct SplatSettings {
     /// Accept nodes all or nothing instead of blending them in (`splat-hier`; only for
     /// showing the flicker that the blending removes).
     pub hard_cut: bool,
-    /// `splat-hier`: Gaussians narrower than a pixel are not splatted; their exitance is their
-    /// weight times the irradiance that entered at the pixel (computed there, as the light-view
-    /// samples compute it), which is what their splats would add up to there.
-    pub local_narrow: bool,
+    /// `splat-hier`: Gaussians up to about two pixels wide are not splatted; the near field
+    /// gathers them per pixel from the irradiance that entered the pixels around it (computed
+    /// there as the light-view samples compute it), which is what their splats would add up to.
+    pub near_field: bool,
     /// Skip splats whose reach lies wholly outside the camera's view (they add to no pixel).
     /// Off only to check that culling changes nothing.
     pub cull: bool,
@@ -108,7 +117,7 @@ impl Default for SplatSettings {
             cutoff: 0.01,
             low_resolution: true,
             hard_cut: false,
-            local_narrow: true,
+            near_field: true,
             cull: true,
         }
     }
@@ -139,6 +148,15 @@ pub struct SplatTargets {
     pub accum: Image,
     /// Half resolution (hierarchical splatting with `low_resolution`).
     pub low: Option<(Image, Image)>,
+    /// The near field's targets (`near_field`).
+    pub near: Option<NearTargets>,
+}
+
+/// The near field's: the entering irradiance, the row sums per Gaussian, the exitance.
+pub struct NearTargets {
+    pub entry: Image,
+    pub parts: [Image; NEAR_PARTS],
+    pub near: Image,
 }
 
 pub struct SplatTechnique {
@@ -243,8 +261,7 @@ impl SplatTechnique {
         ];
         let stats = Buffer::new(ctx, 2 * ARGS_BYTES, B::TRANSFER_DST, MemoryLocation::GpuToCpu, "splat.stats")?;
         let low = hierarchical && o.splat.low_resolution;
-        let local = hierarchical && o.splat.local_narrow;
-        let view = view_uniforms(low, local, o.splat.threshold);
+        let view = view_uniforms(low, hierarchical && o.splat.near_field);
         let view_uniform = Buffer::with_data(ctx, bytemuck::bytes_of(&view), B::UNIFORM_BUFFER, "splat.view")?;
         Ok(Some(SplatTechnique {
             hierarchical,
@@ -273,14 +290,14 @@ impl SplatTechnique {
         self.hierarchical && self.settings.low_resolution
     }
 
-    fn local(&self) -> bool {
-        self.hierarchical && self.settings.local_narrow
+    fn near(&self) -> bool {
+        self.hierarchical && self.settings.near_field
     }
 }
 
 /// The resolve's `SplatView` (glsl/surface.frag `splat_view`).
-fn view_uniforms(low: bool, local: bool, threshold: f32) -> [f32; 4] {
-    [if low { LOW_FACTOR as f32 } else { 0.0 }, if local { 1.0 } else { 0.0 }, threshold, 0.0]
+fn view_uniforms(low: bool, near: bool) -> [f32; 4] {
+    [if low { LOW_FACTOR as f32 } else { 0.0 }, if near { 1.0 } else { 0.0 }, 0.0, 0.0]
 }
 
 /// Per-draw materials: the subsurface objects' TsdParams, zero elsewhere.
@@ -342,10 +359,7 @@ impl SubsurfaceTechnique for SplatTechnique {
             return Err(VkError::Other(format!("cluster threshold {value} must be a number >= 0")));
         }
         self.settings.threshold = value;
-        // The resolve's local share follows the threshold (glsl/splat/splat.glsl local_scale);
-        // the frames in flight are done (Renderer::set_tunable waits for them).
-        let view = view_uniforms(self.low(), self.local(), value);
-        self.view_uniform.write(0, bytemuck::bytes_of(&view))
+        Ok(())
     }
 
     fn resize(&mut self, ctx: &Arc<Context>, width: u32, height: u32) -> VkResult<()> {
@@ -361,11 +375,23 @@ impl SubsurfaceTechnique for SplatTechnique {
         } else {
             None
         };
+        let near = if self.near() {
+            let storage = U::STORAGE | U::SAMPLED | U::TRANSFER_SRC;
+            let part = |k: usize| img(width, height, NEAR_PART_FORMAT, storage, &format!("splat.near_part{k}"));
+            Some(NearTargets {
+                entry: img(width, height, ENTRY_FORMAT, color, "splat.entry")?,
+                parts: [part(0)?, part(1)?, part(2)?, part(3)?, part(4)?, part(5)?],
+                near: img(width, height, NEAR_FORMAT, storage, "splat.near")?,
+            })
+        } else {
+            None
+        };
         self.targets = Some(SplatTargets {
             gbuffer: img(width, height, GBUFFER_FORMAT, color, "splat.gbuffer")?,
             depth: img(width, height, DEPTH_FORMAT, U::DEPTH_STENCIL_ATTACHMENT, "splat.depth")?,
             accum: img(width, height, ACCUM_FORMAT, color, "splat.accum")?,
             low,
+            near,
         });
         Ok(())
     }
@@ -397,6 +423,48 @@ impl SubsurfaceTechnique for SplatTechnique {
                 cx.runner.run(cx.rec, &build, &())?;
             }
         }
+        // With the near field every object is shaded with its material (the subsurface ones with
+        // their pre-scatter albedo mix, as the light-view samples are).
+        let entry_pushes: Vec<_> = s
+            .draws
+            .iter()
+            .enumerate()
+            .map(|(di, d)| {
+                let mat = &s.materials[d.material];
+                match self.sss_of(di) {
+                    Some(sss) => sss.push(mat, d.model),
+                    None => {
+                        let mut push = mat.push(d.model);
+                        push.extra[1] = di as u32;
+                        push
+                    }
+                }
+            })
+            .collect();
+        let gbuffer = GBufferPass {
+            pipelines: p,
+            gbuffer: &t.gbuffer,
+            depth: &t.depth,
+            entry: t.near.as_ref().map(|n| (&n.entry, &entry_pushes[..])),
+        };
+        cx.runner.run(cx.rec, &gbuffer, shading)?;
+        if let Some(n) = &t.near {
+            for horizontal in [true, false] {
+                let pass = NearPass {
+                    pipelines: p,
+                    horizontal,
+                    gbuffer: &t.gbuffer,
+                    entry: &n.entry,
+                    parts: &n.parts,
+                    near: &n.near,
+                    materials: &self.materials,
+                    uniforms: shading.uniforms,
+                    cutoff: self.settings.cutoff,
+                };
+                cx.runner.run(cx.rec, &pass, &&cx.samplers.nearest)?;
+            }
+        }
+        // The cut after the G-buffer: with the near field it reads which samples the camera sees.
         for f in &self.forests {
             let cut = CutPass {
                 pipelines: p,
@@ -410,14 +478,15 @@ impl SubsurfaceTechnique for SplatTechnique {
                 hierarchical: self.hierarchical,
                 low_factor: if self.low() { LOW_FACTOR as f32 } else { 0.0 },
                 hard_cut: self.settings.hard_cut,
-                local: self.local(),
+                near: self.near(),
                 cutoff: self.settings.cutoff,
                 cull: self.settings.cull,
                 uniforms: shading.uniforms,
+                gbuffer: &t.gbuffer,
+                sampler: &cx.samplers.nearest,
             };
             cx.runner.run(cx.rec, &cut, &())?;
         }
-        cx.runner.run(cx.rec, &GBufferPass { pipelines: p, gbuffer: &t.gbuffer, depth: &t.depth }, shading)?;
         if let Some((gl, _)) = &t.low {
             cx.runner.run(
                 cx.rec,
@@ -469,6 +538,9 @@ impl SubsurfaceTechnique for SplatTechnique {
             v.push(Access::read(gl, Usage::SAMPLED_FRAGMENT));
             v.push(Access::read(al, Usage::SAMPLED_FRAGMENT));
         }
+        if let Some(n) = &t.near {
+            v.push(Access::read(&n.near, Usage::SAMPLED_FRAGMENT));
+        }
         v
     }
 
@@ -490,6 +562,8 @@ impl SubsurfaceTechnique for SplatTechnique {
             Bind::new("splat_low", Descriptor::Sampled(al, n)),
             Bind::new("gbuffer_full", Descriptor::Sampled(&t.gbuffer, n)),
             Bind::new("gbuffer_low", Descriptor::Sampled(gl, n)),
+            // (Without the near field the resolve reads nothing here.)
+            Bind::new("splat_near", Descriptor::Sampled(t.near.as_ref().map(|x| &x.near).unwrap_or(&t.accum), n)),
         ];
         Some(SurfaceDraw { pipeline: &self.surface, binds, push: sss.push(mat, model) })
     }
@@ -502,6 +576,10 @@ impl SubsurfaceTechnique for SplatTechnique {
             if let Some((g, a)) = &t.low {
                 v.push(("splat.gbuffer_low".into(), g));
                 v.push(("splat.accum_low".into(), a));
+            }
+            if let Some(n) = &t.near {
+                v.push(("splat.entry".into(), &n.entry));
+                v.push(("splat.near".into(), &n.near));
             }
         }
         v

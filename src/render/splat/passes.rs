@@ -6,10 +6,17 @@
 //!   Reads: position, UV/object, normal, flux maps (SampledCompute). Writes: light i's node buffer.
 //! - `splat.build[i].l` (compute, `splat-hier`): level l from level l - 1. Reads and writes the
 //!   light's node buffer (storage, read-modify-write).
+//! - `splat.gbuffer` (graphics): every object's surface position and index from the camera,
+//!   with the near field also the irradiance entering there (shaded like the light-view
+//!   samples). Reads: frame uniforms, with the near field the shadow maps. Writes: the G-buffer
+//!   (and the entry target; ColorAttachment) and its depth.
+//! - `splat.near_h`, `splat.near` (compute, `splat-hier`'s near field): the narrow Gaussians
+//!   gathered per pixel, along the rows into one part target per Gaussian, then down the
+//!   columns. Read: the G-buffer and the entry target or the parts (SampledCompute), materials
+//!   (storage), frame uniforms. Write: the parts, then the near-field target (storage images).
 //! - `splat.cut[i]` (compute): the cut into the splat buffers and their indirect arguments.
-//!   Reads: nodes, materials (storage), frame uniforms. Writes: splats and arguments (atomics).
-//! - `splat.gbuffer` (graphics): every object's surface position and index from the camera.
-//!   Writes: the G-buffer (ColorAttachment) and its depth.
+//!   Reads: nodes, materials (storage), frame uniforms, the G-buffer (which samples the near
+//!   field sees). Writes: splats and arguments (atomics).
 //! - `splat.gbuffer_low` (compute, with low resolution): the half-resolution G-buffer.
 //! - `splat.draw` / `splat.draw_low` (graphics, indirect, instanced): the splats, additively.
 //!   Reads: arguments (IndirectArgs), splats and materials (vertex and fragment storage), the
@@ -19,7 +26,8 @@
 
 use std::sync::Arc;
 
-use super::{Forest, ACCUM_FORMAT, ARGS_BYTES, GBUFFER_FORMAT};
+use super::{Forest, ACCUM_FORMAT, ARGS_BYTES, ENTRY_FORMAT, GBUFFER_FORMAT, NEAR_PARTS};
+use crate::render::gpu_types::SurfacePush;
 use crate::render::graph::{Access, Pass};
 use crate::render::lightview::LightView;
 use crate::render::passes::surface::DEPTH_FORMAT;
@@ -35,15 +43,20 @@ pub struct SplatPipelines {
     build: Pipeline,
     cut: Pipeline,
     gbuffer: Pipeline,
+    /// The G-buffer with the entering irradiance (`surface.vert` and entry.frag).
+    entry: Pipeline,
+    near_h: Pipeline,
+    near: Pipeline,
     downsample: Pipeline,
     draw: Pipeline,
 }
 
 impl SplatPipelines {
     pub fn new(ctx: &Arc<Context>) -> VkResult<Self> {
-        let (stride, mut attrs) = vertex_attributes();
+        let (stride, all_attrs) = vertex_attributes();
+        let mut attrs = all_attrs.clone();
         attrs.retain(|a| a.location == 0);
-        let graphics = |name: &str, vs, fs, color: raw::Format, depth: bool, blend: bool, stride: u32, attrs| {
+        let graphics = |name: &str, vs, fs, color: &[raw::Format], depth: bool, blend: bool, stride: u32, attrs| {
             Pipeline::graphics(
                 ctx,
                 &GraphicsDesc {
@@ -52,7 +65,7 @@ impl SplatPipelines {
                     fragment_spv: Some(fs),
                     vertex_stride: stride,
                     attributes: attrs,
-                    color_formats: vec![color],
+                    color_formats: color.to_vec(),
                     depth_format: depth.then_some(DEPTH_FORMAT),
                     cull: raw::CullModeFlags::NONE,
                     depth_test: depth,
@@ -70,18 +83,30 @@ impl SplatPipelines {
                 "splat_gbuffer.pipeline",
                 shaders::SPLAT_GBUFFER_VERT,
                 shaders::SPLAT_GBUFFER_FRAG,
-                GBUFFER_FORMAT,
+                &[GBUFFER_FORMAT],
                 true,
                 false,
                 stride,
                 attrs,
             )?,
+            entry: graphics(
+                "splat_entry.pipeline",
+                shaders::SURFACE_VERT,
+                shaders::SPLAT_ENTRY_FRAG,
+                &[GBUFFER_FORMAT, ENTRY_FORMAT],
+                true,
+                false,
+                stride,
+                all_attrs,
+            )?,
+            near_h: Pipeline::compute(ctx, shaders::SPLAT_NEAR_H_COMP, "splat_near_h.pipeline")?,
+            near: Pipeline::compute(ctx, shaders::SPLAT_NEAR_COMP, "splat_near.pipeline")?,
             downsample: Pipeline::compute(ctx, shaders::SPLAT_DOWNSAMPLE_COMP, "splat_downsample.pipeline")?,
             draw: graphics(
                 "splat_draw.pipeline",
                 shaders::SPLAT_SPLAT_VERT,
                 shaders::SPLAT_SPLAT_FRAG,
-                ACCUM_FORMAT,
+                &[ACCUM_FORMAT],
                 false,
                 true,
                 0,
@@ -194,13 +219,16 @@ pub struct CutPass<'p> {
     pub hierarchical: bool,
     pub low_factor: f32,
     pub hard_cut: bool,
-    /// Gaussians narrower than a pixel are taken from the irradiance at the pixel.
-    pub local: bool,
+    /// The narrow Gaussians are gathered in the near field (`NearPass`), not splatted.
+    pub near: bool,
     /// `SplatSettings::cutoff` (for the splats' reach).
     pub cutoff: f32,
     /// Splats whose reach lies outside the view are not drawn (`SplatSettings::cull`).
     pub cull: bool,
     pub uniforms: &'p Buffer,
+    /// The camera's G-buffer (with the near field: which samples it sees).
+    pub gbuffer: &'p Image,
+    pub sampler: &'p Sampler,
 }
 
 /// Push constants of glsl/splat/cut.comp.
@@ -216,7 +244,7 @@ struct CutPush {
     low_sigma: f32,
     flat_splats: u32,
     hard_cut: u32,
-    local: u32,
+    near: u32,
     cutoff: f32,
     cull: u32,
 }
@@ -238,6 +266,7 @@ impl Pass for CutPass<'_> {
             Access::modify(&self.args[1], Usage::STORAGE_WRITE_COMPUTE),
             Access::modify(&self.splats[0], Usage::STORAGE_WRITE_COMPUTE),
             Access::modify(&self.splats[1], Usage::STORAGE_WRITE_COMPUTE),
+            Access::read(self.gbuffer, Usage::SAMPLED_COMPUTE),
         ]
     }
     fn record(&self, rec: &mut Recorder, _: &()) -> VkResult<()> {
@@ -253,6 +282,7 @@ impl Pass for CutPass<'_> {
                 Bind::new("FullSplats", Descriptor::Storage(&self.splats[0])),
                 Bind::new("LowArgs", Descriptor::Storage(&self.args[1])),
                 Bind::new("LowSplats", Descriptor::Storage(&self.splats[1])),
+                Bind::new("gbuffer", Descriptor::Sampled(self.gbuffer, self.sampler)),
             ],
         )?;
         let push = CutPush {
@@ -265,7 +295,7 @@ impl Pass for CutPass<'_> {
             low_sigma: LOW_SIGMA_PIXELS,
             flat_splats: (!self.hierarchical) as u32,
             hard_cut: self.hard_cut as u32,
-            local: self.local as u32,
+            near: self.near as u32,
             cutoff: self.cutoff,
             cull: self.cull as u32,
         };
@@ -275,11 +305,14 @@ impl Pass for CutPass<'_> {
     }
 }
 
-/// Every object's surface position from the camera.
+/// Every object's surface position from the camera; with `entry`, also the irradiance entering
+/// there, each object drawn with `pushes` (its material, and the subsurface objects' pre-scatter
+/// albedo mix).
 pub struct GBufferPass<'p> {
     pub pipelines: &'p SplatPipelines,
     pub gbuffer: &'p Image,
     pub depth: &'p Image,
+    pub entry: Option<(&'p Image, &'p [SurfacePush])>,
 }
 
 impl Pass for GBufferPass<'_> {
@@ -288,19 +321,106 @@ impl Pass for GBufferPass<'_> {
         "splat.gbuffer".into()
     }
     fn accesses<'a>(&'a self, io: &ShadingInputs<'a>) -> Vec<Access<'a>> {
-        vec![
-            Access::read(io.uniforms, Usage::Uniform(Stages::GRAPHICS)),
-            Access::write(self.gbuffer, Usage::ColorAttachment),
-            Access::write(self.depth, Usage::DepthAttachment),
-        ]
+        let mut v = match self.entry {
+            Some((e, _)) => {
+                let mut v = io.accesses(Stages::GRAPHICS);
+                v.push(Access::write(e, Usage::ColorAttachment));
+                v
+            }
+            None => vec![Access::read(io.uniforms, Usage::Uniform(Stages::GRAPHICS))],
+        };
+        v.push(Access::write(self.gbuffer, Usage::ColorAttachment));
+        v.push(Access::write(self.depth, Usage::DepthAttachment));
+        v
     }
     fn record(&self, rec: &mut Recorder, io: &ShadingInputs) -> VkResult<()> {
-        let p = &self.pipelines.gbuffer;
-        rec.begin_rendering(&[(self.gbuffer, Some([0.0; 4]))], Some((self.depth, Some(1.0))));
+        let Some((entry, pushes)) = self.entry else {
+            let p = &self.pipelines.gbuffer;
+            rec.begin_rendering(&[(self.gbuffer, Some([0.0; 4]))], Some((self.depth, Some(1.0))));
+            rec.bind_pipeline(p);
+            rec.push_descriptors(p, &[Bind::new("frame", Descriptor::Uniform(io.uniforms))])?;
+            io.scene.draw_with_ids(rec, p)?;
+            rec.end_rendering();
+            return Ok(());
+        };
+        let p = &self.pipelines.entry;
+        rec.begin_rendering(&[(self.gbuffer, Some([0.0; 4])), (entry, Some([0.0; 4]))], Some((self.depth, Some(1.0))));
         rec.bind_pipeline(p);
-        rec.push_descriptors(p, &[Bind::new("frame", Descriptor::Uniform(io.uniforms))])?;
-        io.scene.draw_with_ids(rec, p)?;
+        let s = io.scene;
+        for (d, push) in s.draws.iter().zip(pushes) {
+            rec.push_descriptors(p, &io.material_binds(&s.materials[d.material]))?;
+            rec.push_constants(p, bytemuck::bytes_of(push))?;
+            s.meshes[d.mesh].draw(rec);
+        }
         rec.end_rendering();
+        Ok(())
+    }
+}
+
+/// One direction of the near field's separable gather: along the rows from the entering
+/// irradiance into the parts (`horizontal`), or down the columns from the parts into the
+/// near-field exitance.
+pub struct NearPass<'p> {
+    pub pipelines: &'p SplatPipelines,
+    pub horizontal: bool,
+    pub gbuffer: &'p Image,
+    pub entry: &'p Image,
+    pub parts: &'p [Image; NEAR_PARTS],
+    pub near: &'p Image,
+    pub materials: &'p Buffer,
+    pub uniforms: &'p Buffer,
+    pub cutoff: f32,
+}
+
+/// The near field's gather radius cap, in pixels: the widest gathered Gaussian (2.5 pixels,
+/// splat.glsl `near_share`) falls to 1 % of its peak at 3 of its sigmas.
+const NEAR_MAX_RADIUS: u32 = 15;
+
+impl Pass for NearPass<'_> {
+    type Io<'a> = &'a Sampler;
+    fn name(&self) -> String {
+        if self.horizontal {
+            "splat.near_h".into()
+        } else {
+            "splat.near".into()
+        }
+    }
+    fn accesses<'a>(&'a self, _: &&'a Sampler) -> Vec<Access<'a>> {
+        let mut v = vec![
+            Access::read(self.uniforms, Usage::Uniform(Stages::COMPUTE)),
+            Access::read(self.gbuffer, Usage::SAMPLED_COMPUTE),
+            Access::read(self.materials, Usage::STORAGE_READ_COMPUTE),
+        ];
+        if self.horizontal {
+            v.push(Access::read(self.entry, Usage::SAMPLED_COMPUTE));
+            v.extend(self.parts.iter().map(|i| Access::write(i, Usage::STORAGE_WRITE_COMPUTE)));
+        } else {
+            v.extend(self.parts.iter().map(|i| Access::read(i, Usage::SAMPLED_COMPUTE)));
+            v.push(Access::write(self.near, Usage::STORAGE_WRITE_COMPUTE));
+        }
+        v
+    }
+    fn record(&self, rec: &mut Recorder, sampler: &&Sampler) -> VkResult<()> {
+        let p = if self.horizontal { &self.pipelines.near_h } else { &self.pipelines.near };
+        rec.bind_pipeline(p);
+        let mut binds = vec![
+            Bind::new("frame", Descriptor::Uniform(self.uniforms)),
+            Bind::new("gbuffer", Descriptor::Sampled(self.gbuffer, sampler)),
+            Bind::new("Materials", Descriptor::Storage(self.materials)),
+        ];
+        const PARTS: [&str; NEAR_PARTS] = ["part0", "part1", "part2", "part3", "part4", "part5"];
+        if self.horizontal {
+            binds.push(Bind::new("entry", Descriptor::Sampled(self.entry, sampler)));
+            binds.extend(PARTS.iter().zip(self.parts).map(|(n, i)| Bind::new(n, Descriptor::StorageImage(i))));
+        } else {
+            binds.extend(PARTS.iter().zip(self.parts).map(|(n, i)| Bind::new(n, Descriptor::Sampled(i, sampler))));
+            binds.push(Bind::new("near", Descriptor::StorageImage(self.near)));
+        }
+        rec.push_descriptors(p, &binds)?;
+        let push: [u32; 2] = [self.cutoff.to_bits(), NEAR_MAX_RADIUS];
+        rec.push_constants(p, bytemuck::bytes_of(&push))?;
+        let e = self.near.extent();
+        rec.dispatch(e.width.div_ceil(8), e.height.div_ceil(8), 1);
         Ok(())
     }
 }

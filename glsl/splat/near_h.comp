@@ -1,0 +1,1 @@
+// variant-of: near.comp HORIZONTAL
