@@ -347,7 +347,7 @@ impl SubsurfaceTechnique for SplatTechnique {
             label: "splat clustering threshold",
             value: self.settings.threshold,
             min: 0.0,
-            max: 64.0,
+            max: 16384.0,
         }]
     }
 
