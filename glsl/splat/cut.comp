@@ -37,7 +37,6 @@ layout(set = 0, binding = 7) uniform sampler2D gbuffer;
 layout(push_constant) uniform Push {
     uint levels;          // 1 for flat splatting
     uint size0;           // level 0 size (nodes per side)
-    uint offset0;         // first node of level 0; level l starts at offset0 + sum of the sizes below
     uint capacity;        // of each splat buffer
     float threshold;      // the cluster threshold (0: leaves only)
     float low_factor;     // low-resolution target's pixel size, in full-resolution pixels (0: none)
@@ -54,7 +53,7 @@ float soft(float e0, float e1, float x) {
 }
 
 uint level_offset(uint l) {
-    uint o = pc.offset0;
+    uint o = 0u;
     for (uint i = 0u; i < l; i++) {
         uint s = pc.size0 >> i;
         o += s * s;
@@ -149,9 +148,9 @@ void emit(bool low, uint level, Node n, float extra_var, float w[MAX_GAUSSIANS])
 void main() {
     uint id = gl_GlobalInvocationID.x;
     uint level = 0u;
-    uint start = pc.offset0;
+    uint start = 0u;
     uint size = pc.size0;
-    while (level < pc.levels && id >= start - pc.offset0 + size * size) {
+    while (level < pc.levels && id >= start + size * size) {
         start += size * size;
         size >>= 1;
         level++;
@@ -159,7 +158,7 @@ void main() {
     if (level >= pc.levels) {
         return;
     }
-    uint local = id - (start - pc.offset0);
+    uint local = id - start;
     uint x = local % size;
     uint y = local / size;
     Node n = nodes[start + local];

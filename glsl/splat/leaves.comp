@@ -12,7 +12,6 @@ layout(set = 0, binding = 4, std430) writeonly buffer Nodes {
 };
 layout(push_constant) uniform Push {
     uint size;    // map size (texels)
-    uint offset;  // of level 0 in `nodes`
 } pc;
 
 void main() {
@@ -43,5 +42,5 @@ void main() {
         n.spacing = vec4(f.a / max(nc.w, 0.1), 0.0, 0.0, 0.0);
         n.info = vec4(uo.z - 1.0, density, density, 1.0);
     }
-    nodes[pc.offset + p.y * pc.size + p.x] = n;
+    nodes[p.y * pc.size + p.x] = n;
 }

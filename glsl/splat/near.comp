@@ -46,7 +46,6 @@ layout(push_constant) uniform Push {
     int max_radius;   // in pixels
 } pc;
 
-
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     ivec2 size = textureSize(gbuffer, 0);

@@ -44,7 +44,7 @@ float splat_weight(Splat s, int k) {
 
 // The share of Gaussian k of a material (of standard deviation sigma, mm) that hierarchical
 // splatting gathers in its near field (near.comp) instead of splatting, where the pixel
-// footprint is `spx` mm: all of it up to 2 pixels, none beyond 2.5, and only for the material's
+// footprint is `spx` mm: all of it up to 4 pixels, none beyond 5, and only for the material's
 // NEAR_GAUSSIANS narrowest (the near field's targets; the fits are sorted by width). Splatting
 // such a Gaussian needs clusters no larger than a pixel, about one splat per lit pixel;
 // gathered, it costs a few taps per pixel and no splat, and the clusters that splat the rest

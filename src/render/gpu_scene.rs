@@ -144,12 +144,18 @@ impl GpuScene {
     /// write per-pixel object ids.
     pub fn draw_with_ids(&self, rec: &mut vk::Recorder, p: &vk::Pipeline) -> VkResult<()> {
         for (di, d) in self.draws.iter().enumerate() {
-            let mut push: SurfacePush = self.materials[d.material].push(d.model);
-            push.extra[1] = di as u32;
-            rec.push_constants(p, bytemuck::bytes_of(&push))?;
+            rec.push_constants(p, bytemuck::bytes_of(&self.push_with_id(di)))?;
             self.meshes[d.mesh].draw(rec);
         }
         Ok(())
+    }
+
+    /// Draw `di`'s material push constants with its draw index in `extra[1]`.
+    pub fn push_with_id(&self, di: usize) -> SurfacePush {
+        let d = &self.draws[di];
+        let mut push = self.materials[d.material].push(d.model);
+        push.extra[1] = di as u32;
+        push
     }
 
     pub fn new(ctx: &Arc<Context>, scene: &Scene) -> VkResult<GpuScene> {

@@ -13,7 +13,7 @@
 //!   indirect-draw buffers: nodes small against the Gaussian (or the pixel footprint) and
 //!   coherent stand for their children, with weights that sum to one along every chain, so each
 //!   sample's energy is counted exactly once and the cut blends as the light moves. Gaussians
-//!   up to about two pixels wide are not splatted: the near field gathers them per pixel from
+//!   up to about four pixels wide are not splatted: the near field gathers them per pixel from
 //!   the irradiance entering the pixels around it (glsl/splat/near.comp). Wide
 //!   Gaussians go to a half-resolution target that the resolve upsamples with weights from the
 //!   surface positions (no bleeding across objects or silhouettes). One knob,
@@ -100,7 +100,7 @@ pub struct SplatSettings {
     /// Accept nodes all or nothing instead of blending them in (`splat-hier`; only for
     /// showing the flicker that the blending removes).
     pub hard_cut: bool,
-    /// `splat-hier`: Gaussians up to about two pixels wide are not splatted; the near field
+    /// `splat-hier`: Gaussians up to about four pixels wide are not splatted; the near field
     /// gathers them per pixel from the irradiance that entered the pixels around it (computed
     /// there as the light-view samples compute it), which is what their splats would add up to.
     pub near_field: bool,
@@ -123,21 +123,20 @@ impl Default for SplatSettings {
     }
 }
 
-/// One light's hierarchy in the node buffer.
+/// One light's hierarchy, in a node buffer of its own: level 0 first, then each coarser level.
 #[derive(Clone, Copy, Debug)]
 pub struct Forest {
     pub view: usize,
     pub size0: u32,
     pub levels: u32,
-    /// First node of level 0.
-    pub offset: u32,
     /// Nodes of all levels.
     pub nodes: u32,
 }
 
 impl Forest {
+    /// The first node of level `l`.
     pub fn level_offset(&self, l: u32) -> u32 {
-        self.offset + (0..l).map(|i| (self.size0 >> i) * (self.size0 >> i)).sum::<u32>()
+        (0..l).map(|i| (self.size0 >> i) * (self.size0 >> i)).sum::<u32>()
     }
 }
 
@@ -233,7 +232,7 @@ impl SplatTechnique {
                     v.size / 2
                 )));
             }
-            forests.push(Forest { view: k, size0: v.size, levels, offset: 0, nodes: count });
+            forests.push(Forest { view: k, size0: v.size, levels, nodes: count });
             nodes.push(Buffer::new(
                 ctx,
                 bytes.max(NODE_BYTES),
@@ -425,22 +424,15 @@ impl SubsurfaceTechnique for SplatTechnique {
         }
         // With the near field every object is shaded with its material (the subsurface ones with
         // their pre-scatter albedo mix, as the light-view samples are).
-        let entry_pushes: Vec<_> = s
-            .draws
-            .iter()
-            .enumerate()
-            .map(|(di, d)| {
-                let mat = &s.materials[d.material];
-                match self.sss_of(di) {
-                    Some(sss) => sss.push(mat, d.model),
-                    None => {
-                        let mut push = mat.push(d.model);
-                        push.extra[1] = di as u32;
-                        push
-                    }
-                }
-            })
-            .collect();
+        let entry_pushes: Vec<_> = match t.near {
+            Some(_) => (0..s.draws.len())
+                .map(|di| match self.sss_of(di) {
+                    Some(sss) => sss.push(&s.materials[s.draws[di].material], s.draws[di].model),
+                    None => s.push_with_id(di),
+                })
+                .collect(),
+            None => Vec::new(),
+        };
         let gbuffer = GBufferPass {
             pipelines: p,
             gbuffer: &t.gbuffer,

@@ -174,7 +174,7 @@ impl Pass for LeavesPass<'_> {
                 Bind::new("Nodes", Descriptor::Storage(self.nodes)),
             ],
         )?;
-        rec.push_constants(p, bytemuck::bytes_of(&[self.forest.size0, self.forest.offset]))?;
+        rec.push_constants(p, bytemuck::bytes_of(&self.forest.size0))?;
         rec.dispatch(self.forest.size0.div_ceil(8), self.forest.size0.div_ceil(8), 1);
         Ok(())
     }
@@ -237,7 +237,6 @@ pub struct CutPass<'p> {
 struct CutPush {
     levels: u32,
     size0: u32,
-    offset0: u32,
     capacity: u32,
     threshold: f32,
     low_factor: f32,
@@ -288,7 +287,6 @@ impl Pass for CutPass<'_> {
         let push = CutPush {
             levels: self.forest.levels,
             size0: self.forest.size0,
-            offset0: self.forest.offset,
             capacity: self.capacity,
             threshold: self.threshold,
             low_factor: self.low_factor,
@@ -372,7 +370,7 @@ pub struct NearPass<'p> {
     pub cutoff: f32,
 }
 
-/// The near field's gather radius cap, in pixels: the widest gathered Gaussian (2.5 pixels,
+/// The near field's gather radius cap, in pixels: the widest gathered Gaussian (5 pixels,
 /// splat.glsl `near_share`) falls to 1 % of its peak at 3 of its sigmas.
 const NEAR_MAX_RADIUS: u32 = 15;
 
