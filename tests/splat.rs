@@ -397,7 +397,7 @@ fn render_with(scene: &Scene, technique: Technique, w: u32, h: u32, samples: u32
 
 /// Agreement on the marble bust (192 x 256, 2.7 mm per pixel): hierarchical splatting at its
 /// default threshold and flat splatting of the same 512^2 samples agree within 7 % relative RMSE
-/// (measured: 5.3 %). At this size every Gaussian of the marble (6.5 mm at most) is within the
+/// (measured: 5.0 %). At this size every Gaussian of the marble (6.5 mm at most) is within the
 /// near field's 4 pixels, so splat-hier gathers the camera's pixels where flat splatting sums
 /// the light's samples: they differ at silhouettes (the gather extrapolates the seen side over
 /// the rim) and in how each samples shadow edges and the normal map. Each is as far from the
@@ -415,11 +415,14 @@ fn hierarchical_and_flat_splats_agree_on_the_marble_bust() {
 }
 
 /// On convex, front-lit spheres (no ground), both splat techniques agree with texture-space
-/// diffusion within 3 % relative RMSE (measured: 0.8 % flat, 2.1 % hierarchical). The three compute the same
-/// sum of Gaussians from the same irradiance; they differ in where they measure distance (3D
-/// against along the surface: on a 20 mm sphere the chord is shorter than the arc by under
-/// 1 % within the widest Gaussian's 3 sigma), in sampling (light-view texels against UV texels)
-/// and at the silhouette, where splats see a grazing light-view surface.
+/// diffusion: flat within 3 % relative RMSE (measured 0.8 %), hierarchical within 1.7 %
+/// (measured 1.3 %). The three compute the same sum of Gaussians from the same irradiance; they
+/// differ in where they measure distance (3D against along the surface: on a 20 mm sphere the
+/// chord is shorter than the arc by under 1 % within the widest Gaussian's 3 sigma), in
+/// sampling (light-view texels against UV texels, or splat-hier's near field gathering camera
+/// pixels) and at the silhouette, where splats see a grazing light-view surface. Towards the
+/// silhouette a pixel covers ever more of the sphere; a near field that counted every pixel
+/// alike instead of by the area it covers (near.comp) is 2.1 % off and fails.
 #[test]
 fn splats_agree_with_texture_space_diffusion_on_convex_spheres() {
     let mut scene = common::load_scene("scenes/spheres.toml");
@@ -429,7 +432,8 @@ fn splats_agree_with_texture_space_diffusion_on_convex_spheres() {
         let img = render_with(&scene, t, 128, 128, 512);
         let e = rel_rmse(&img, &tsd);
         eprintln!("spheres: {t:?} against tsd, relative RMSE {e:.4}");
-        assert!(e < 0.03, "{t:?} and tsd differ by {e:.4} relative RMSE on convex spheres");
+        let tol = if t == Technique::Splat { 0.03 } else { 0.017 };
+        assert!(e < tol, "{t:?} and tsd differ by {e:.4} relative RMSE on convex spheres (tolerance {tol})");
     }
 }
 

@@ -23,7 +23,8 @@ layout(location = 2) in vec2 in_uv;
 layout(location = 3) in vec4 in_tangent;
 
 layout(location = 0) out vec4 out_position;  // xyz: world position (mm); w: object index + 1
-layout(location = 1) out vec4 out_entry;     // rgb: entering irradiance (W mm^-2)
+layout(location = 1) out vec4 out_entry;     // rgb: entering irradiance (W mm^-2) times a;
+                                             // a: the pixel's relative surface area
 
 void main() {
     out_position = vec4(in_world, float(pc.extra.y) + 1.0);
@@ -40,5 +41,10 @@ void main() {
         }
         sum += e * n_dot_l * sss_entry(n_dot_l, s.spec_scale, s.roughness) * shadow_at(i, in_world, s.n);
     }
-    out_entry = vec4(sum * pow(s.albedo, vec3(pc.params.w)), 0.0);
+    // The surface area the pixel covers, over that of a pixel facing the camera (the triangle's
+    // own plane: derivatives stay within one triangle), clamped at grazing angles as the
+    // light-view samples' areas are.
+    float spx = frame.ambient.w * distance(frame.camera_position.xyz, in_world);
+    float area = min(length(cross(dFdx(in_world), dFdy(in_world))) / max(spx * spx, 1e-30), 10.0);
+    out_entry = vec4(sum * pow(s.albedo, vec3(pc.params.w)) * area, area);
 }

@@ -3,7 +3,10 @@
 // per pixel-sized cluster, so those Gaussians would set splat-hier's splat count while moving
 // light by a pixel or two. Their share (near_share) is gathered here instead, from the
 // irradiance that entered the pixels around each pixel (entry.frag): per Gaussian k, the
-// normalised sum over the pixels j of the same object within its reach of E_j G_k(|x_j - x|),
+// normalised sum over the pixels j of the same object within its reach of E_j A_j G_k(|x_j - x|)
+// (A_j: the surface area pixel j covers, so that a slanted pixel counts for the surface it
+// stands for, as a light-view sample's flux does; on skin, against texture-space diffusion's
+// reference path, 1.74 % in relative RMSE with it and 1.90 % with every pixel counted alike),
 // with the 3D distance between the pixels' surface points and the variance widened to the pixel
 // footprint as splat.frag widens it. On a plane that is what the splats add up to (their areas
 // times G_k sum to one), and normalising keeps it so where the pixels sample the Gaussian
@@ -24,8 +27,10 @@ layout(set = 0, binding = 3, std430) readonly buffer Materials {
     TsdParams materials[];
 };
 #ifdef HORIZONTAL
-layout(set = 0, binding = 2) uniform sampler2D entry;  // rgb: entering irradiance (W mm^-2)
-// Per near Gaussian k: rgb: the row's sum of E g_k; a: of g_k.
+// rgb: entering irradiance (W mm^-2) times a, a: the pixel's surface area over a camera-facing
+// pixel's
+layout(set = 0, binding = 2) uniform sampler2D entry;
+// Per near Gaussian k: rgb: the row's sum of E A g_k; a: of A g_k.
 layout(set = 0, binding = 4, rgba16f) uniform writeonly image2D part0;
 layout(set = 0, binding = 5, rgba16f) uniform writeonly image2D part1;
 layout(set = 0, binding = 6, rgba16f) uniform writeonly image2D part2;
@@ -96,7 +101,7 @@ void main() {
                 }
                 vec3 d = gq.xyz - g.xyz;
                 float d2 = dot(d, d);
-                vec4 e = vec4(texelFetch(entry, q, 0).rgb, 1.0);
+                vec4 e = texelFetch(entry, q, 0);
                 float gk = 0.0;
                 for (int k = 0; k < NEAR_GAUSSIANS; k++) {
                     if (share[k] <= 0.0) {
