@@ -521,3 +521,50 @@ fn splats_out_of_view_are_not_drawn_and_change_nothing() {
     drop(ctx);
     assert!(log.messages().is_empty(), "{}", log.messages().join("\n"));
 }
+
+/// `light_view_jitter` (the splat sweep's supersampled reference averages renders offset by
+/// fractions of a texel) moves the light-view grid by that fraction of a texel on the surface:
+/// with the slab lit straight from above, every texel's sample point moves by -0.5 of the
+/// spacing between neighbouring texels' points for an offset of +0.5 texel along x (the image
+/// moves by +0.5, so a texel sees what lay half a texel before it). Tolerance 1 % of the spacing
+/// (the positions are 32-bit floats; the spacing is 80 mm / 64 texels). A jitter forgotten, or
+/// taken in NDC units instead of texels (a shift of 0.25 texel), lands far outside.
+#[test]
+fn light_view_jitter_offsets_the_samples_by_that_fraction_of_a_texel() {
+    let ctx = common::validated_context();
+    let log = ctx.validation_log();
+    let scene = slab_scene(LightKind::Directional { direction: Vec3::new(0.0, -1.0, 0.0) }, 2.0);
+    let positions = |jitter: [f32; 2]| {
+        let mut o = options(&scene, Technique::Splat);
+        (o.width, o.height) = (64, 64);
+        o.splat.light_view_jitter = jitter;
+        let mut r = Renderer::new(&ctx, &scene, o).unwrap();
+        r.render().unwrap();
+        let (w, _, p) = r.read_image("tsm[0].position").unwrap();
+        let (_, _, uv_object) = r.read_image("tsm[0].uv_object").unwrap();
+        // Texels without a surface: NaN (uv_object's z is the object index + 1, 0 for none).
+        let p: Vec<f32> = p
+            .chunks(4)
+            .zip(uv_object.chunks(4))
+            .flat_map(|(p, u)| if u[2] > 0.5 { p.to_vec() } else { vec![f32::NAN; 4] })
+            .collect();
+        (w as usize, p)
+    };
+    let (w, base) = positions([0.0; 2]);
+    let (_, moved) = positions([0.5, 0.0]);
+    let at = |p: &[f32], i: usize| (!p[4 * i].is_nan()).then(|| Vec3::new(p[4 * i], p[4 * i + 1], p[4 * i + 2]));
+    let mut checked = 0;
+    for y in 0..w {
+        for x in 0..w - 1 {
+            let i = y * w + x;
+            let (Some(a), Some(b), Some(m)) = (at(&base, i), at(&base, i + 1), at(&moved, i)) else { continue };
+            let spacing = b - a;
+            let off = (m - a + 0.5 * spacing).length() / spacing.length();
+            assert!(off < 0.01, "texel ({x},{y}): moved by {:?}, want {:?}", m - a, -0.5 * spacing);
+            checked += 1;
+        }
+    }
+    assert!(checked > 1000, "only {checked} texels on the slab");
+    drop(ctx);
+    assert!(log.messages().is_empty(), "{}", log.messages().join("\n"));
+}

@@ -186,13 +186,19 @@ pub struct BenchArgs {
     #[arg(long, value_name = "T")]
     pub cluster_threshold: Option<f32>,
     /// Instead of timing techniques: sweep splat-hier over these cluster thresholds and flat
-    /// splatting over coarser sample sets, each against dense flat splatting (error, splats,
-    /// splat-pass time), and compare the two at matched error.
+    /// splatting over the dense and coarser sample sets, each against a supersampled flat
+    /// reference (`--reference-jitter`; error, splats, splat-pass time), and compare the two at
+    /// matched error.
     #[arg(long, value_name = "T,T,...", value_delimiter = ',')]
     pub splat_sweep: Vec<f32>,
-    /// Light-view map size of the sweep's dense flat reference (and of splat-hier).
+    /// Light-view map size of the sweep's dense flat run (and of splat-hier).
     #[arg(long, value_name = "N", default_value_t = 1024)]
     pub dense_resolution: u32,
+    /// The sweep's reference: the mean of N x N flat renders at the dense size whose light-view
+    /// grids are offset by 1/N texel from each other, as flat splatting of (N x dense)² samples
+    /// (1: the dense flat run itself).
+    #[arg(long, value_name = "N", default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=4))]
+    pub reference_jitter: u32,
     /// Chart of the sweep (PNG): relative RMSE against splat-pass time.
     #[arg(long, value_name = "PNG")]
     pub sweep_plot: Option<PathBuf>,

@@ -1,8 +1,15 @@
 //! `lucent bench SCENE --splat-sweep T,T,...`: hierarchical splatting against flat splatting at
 //! matched error.
 //!
-//! The reference is flat splatting with dense samples (`--dense-resolution`, light-view texels).
-//! Flat splatting is then run with coarser sample sets (the dense size / 2, / 4, / 8) and
+//! The reference is flat splatting with denser samples than one light-view map can hold (the
+//! nodes of a 2048² map need more than the 128 MiB a storage buffer is sure to bind): the mean
+//! of N x N flat renders at the dense size (`--dense-resolution`) whose light-view grids are
+//! offset from each other by 1/N texel (`--reference-jitter`), which together sample every
+//! surface as one (N x dense)² map would. One dense map is not converged: on the skin scene at
+//! 1024², flat splatting is 3.4 % in relative RMSE from texture-space diffusion's reference path
+//! and splat-hier, whose near field shades every pixel, 1.7 %; against the dense flat run as
+//! the reference the dense run's own sampling error counted against splat-hier. Flat splatting
+//! is then run at the dense size and with coarser sample sets (the dense size / 2, / 4, / 8), and
 //! splat-hier at the dense size with each cluster threshold. For every run: relative RMSE of the
 //! linear image against the reference over the covered pixels, splats drawn, and the splat
 //! passes' time (median over the timed frames of `splat.draw` + `splat.draw_low` and, for
@@ -43,27 +50,48 @@ struct Run {
     frame_ms: Vec<f64>,
 }
 
+/// What one run renders.
+#[derive(Clone, Copy)]
+struct RunSpec {
+    technique: Technique,
+    /// Light-view map size.
+    resolution: u32,
+    threshold: f32,
+    /// Of the light-view grid, in texels.
+    jitter: [f32; 2],
+}
+
+impl RunSpec {
+    fn new(technique: Technique, resolution: u32, threshold: f32) -> Self {
+        RunSpec { technique, resolution, threshold, jitter: [0.0; 2] }
+    }
+}
+
+/// Renders `spec`: with `timed`, the bench's warm-up and timed frames, else one frame (the
+/// reference, whose time is not reported).
 fn render_run(
     ctx: &std::sync::Arc<Context>,
     scene: &Scene,
     args: &BenchArgs,
-    technique: Technique,
-    resolution: u32,
-    threshold: f32,
+    spec: RunSpec,
+    timed: bool,
 ) -> Result<Run> {
+    let RunSpec { technique, resolution, threshold, jitter } = spec;
     let mut o = RenderOptions::for_scene(scene);
     o.width = args.width.unwrap_or(o.width);
     o.height = args.height.unwrap_or(o.height);
     o.technique = technique;
     o.splat.resolution = Some(resolution);
     o.splat.threshold = threshold;
+    o.splat.light_view_jitter = jitter;
     let mut r = Renderer::new(ctx, scene, o).with_context(|| format!("cannot set up {technique:?}"))?;
-    for _ in 0..args.warmup {
+    let (warmup, frames) = if timed { (args.warmup, args.frames.max(1)) } else { (0, 1) };
+    for _ in 0..warmup {
         r.render()?;
     }
     let (mut splat_ms, mut frame_ms) = (Vec::new(), Vec::new());
     let mut last = None;
-    for _ in 0..args.frames.max(1) {
+    for _ in 0..frames {
         let img = r.render()?;
         splat_ms.push(img.timings.iter().filter(|(n, _)| is_splatting_pass(n)).map(|(_, ms)| ms).sum());
         frame_ms.push(img.timings.iter().map(|(_, ms)| ms).sum());
@@ -100,7 +128,7 @@ fn plot(points: &[SweepPoint], path: &Path, title: &str) -> Result<()> {
         chart
             .configure_mesh()
             .x_desc("splat passes, ms (median)")
-            .y_desc("relative RMSE vs dense flat")
+            .y_desc("relative RMSE vs the supersampled flat reference")
             .draw()
             .map_err(plot_err)?;
         for (name, color) in [("splat", RED), ("splat-hier", BLUE)] {
@@ -153,12 +181,28 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let scene = load_scene(args.scene.as_deref(), args.assets.as_deref(), Technique::Splat)?;
     let ctx = open_device(&args.device)?;
     let log = ctx.validation_log();
-    println!("reference: flat splatting, {dense}² light-view samples");
-    let reference = render_run(&ctx, &scene, args, Technique::Splat, dense, 0.0)?;
-    let m = mask(&reference.image);
+    let n = args.reference_jitter;
+    println!(
+        "reference: flat splatting, {}² light-view samples ({n} x {n} renders of {dense}² offset by 1/{n} texel)",
+        n * dense
+    );
+    let mut reference: Option<Linear> = None;
+    for j in 0..n * n {
+        let offset = |i: u32| (i as f32 + 0.5) / n as f32 - 0.5;
+        let spec = RunSpec { jitter: [offset(j % n), offset(j / n)], ..RunSpec::new(Technique::Splat, dense, 0.0) };
+        let run = render_run(&ctx, &scene, args, spec, false)?;
+        match &mut reference {
+            None => reference = Some(run.image),
+            Some(acc) => acc.rgba.iter_mut().zip(&run.image.rgba).for_each(|(a, b)| *a += b),
+        }
+    }
+    let mut reference = reference.expect("at least one reference render");
+    // The mean; alpha (coverage) is the same in every render, so it stays a mask.
+    reference.rgba.iter_mut().for_each(|v| *v /= (n * n) as f32);
+    let m = mask(&reference);
     let mut points = Vec::new();
     let mut push = |technique: &str, resolution: u32, threshold: Option<f32>, run: &Run| {
-        let e = metrics(&run.image, &reference.image, None, &m);
+        let e = metrics(&run.image, &reference, None, &m);
         let p = SweepPoint {
             technique: technique.into(),
             resolution,
@@ -180,19 +224,18 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         );
         points.push(p);
     };
-    push("splat", dense, None, &reference);
-    for div in [2, 4, 8] {
+    for div in [1, 2, 4, 8] {
         if dense / div >= 64 {
-            let r = render_run(&ctx, &scene, args, Technique::Splat, dense / div, 0.0)?;
+            let r = render_run(&ctx, &scene, args, RunSpec::new(Technique::Splat, dense / div, 0.0), true)?;
             push("splat", dense / div, None, &r);
         }
     }
     for &t in &args.splat_sweep {
-        let r = render_run(&ctx, &scene, args, Technique::SplatHier, dense, t)?;
+        let r = render_run(&ctx, &scene, args, RunSpec::new(Technique::SplatHier, dense, t), true)?;
         push("splat-hier", dense, Some(t), &r);
     }
     println!("\nat matched error (the cheapest splat-hier run with no larger error than each flat run):");
-    let flat: Vec<&SweepPoint> = points.iter().filter(|p| p.technique == "splat" && p.resolution < dense).collect();
+    let flat: Vec<&SweepPoint> = points.iter().filter(|p| p.technique == "splat").collect();
     for f in flat {
         let best = points
             .iter()

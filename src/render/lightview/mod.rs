@@ -63,6 +63,8 @@ pub struct LightViewMaps {
     pipelines: Arc<LightViewPipelines>,
     /// Bounding sphere of `objects` (centre, radius in mm), which the maps are fitted to.
     bounds: (glam::Vec3, f32),
+    /// Offset of every map's texel grid, in texels (`with_jitter`).
+    jitter: glam::Vec2,
 }
 
 impl LightViewMaps {
@@ -102,15 +104,35 @@ impl LightViewMaps {
             &[0u8; 8],
             "lightview.dummy",
         )?;
-        Ok(LightViewMaps { views, objects, dummy, pipelines, bounds: (c, r) })
+        Ok(LightViewMaps { views, objects, dummy, pipelines, bounds: (c, r), jitter: glam::Vec2::ZERO })
+    }
+
+    /// The same maps with their texel grids offset by `texels` (a fraction of a texel): the mean
+    /// of renders whose grids are offset by 1/N-texel steps samples the surface as one map N
+    /// times as fine would, where a single map that fine cannot be bound (`lucent bench
+    /// --splat-sweep`'s reference).
+    pub fn with_jitter(mut self, lights: &[Light], texels: glam::Vec2) -> Self {
+        self.jitter = texels;
+        self.set_lights(lights);
+        self
+    }
+
+    /// Light `l`'s matrix fitted to the objects, with the jitter.
+    fn fit(&self, l: &Light, size: u32) -> Option<glam::Mat4> {
+        let (c, r) = self.bounds;
+        // A translation in clip space (scaled by w, so also exact for a spot's perspective):
+        // NDC spans 2 over `size` texels.
+        let offset = glam::Mat4::from_translation((self.jitter * 2.0 / size as f32).extend(0.0));
+        lights::shadow_matrix(l, c, r).map(|m| offset * m)
     }
 
     /// Refits every map's matrix to moved lights (the same lights as at creation, see
     /// `Lighting::set_lights`); a map whose light cannot be fitted any more keeps its matrix.
     pub fn set_lights(&mut self, lights: &[Light]) {
-        let (c, r) = self.bounds;
-        for v in &mut self.views {
-            if let Some(m) = lights.get(v.light_index).and_then(|l| lights::shadow_matrix(l, c, r)) {
+        let fitted: Vec<_> =
+            self.views.iter().map(|v| lights.get(v.light_index).and_then(|l| self.fit(l, v.size))).collect();
+        for (v, m) in self.views.iter_mut().zip(fitted) {
+            if let Some(m) = m {
                 v.matrix = m;
             }
         }

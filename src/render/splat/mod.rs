@@ -107,6 +107,9 @@ pub struct SplatSettings {
     /// Skip splats whose reach lies wholly outside the camera's view (they add to no pixel).
     /// Off only to check that culling changes nothing.
     pub cull: bool,
+    /// Offset of the light-view sample grid, in texels (`LightViewMaps::with_jitter`; zero
+    /// but for the splat sweep's supersampled reference).
+    pub light_view_jitter: [f32; 2],
 }
 
 impl Default for SplatSettings {
@@ -119,6 +122,7 @@ impl Default for SplatSettings {
             hard_cut: false,
             near_field: true,
             cull: true,
+            light_view_jitter: [0.0; 2],
         }
     }
 }
@@ -207,7 +211,8 @@ impl SplatTechnique {
             draws,
             Technique::Splat.light_view_contents().expect("splatting has light-view maps"),
             Some(resolution.unwrap_or(default_res)),
-        )?;
+        )?
+        .with_jitter(&setup.scene.lights, o.splat.light_view_jitter.into());
         let materials = Buffer::with_data(
             ctx,
             bytemuck::cast_slice(&draw_params(&objects, setup.scene.objects.len())),
