@@ -491,6 +491,19 @@ fn a_coarse_cluster_threshold_draws_far_fewer_splats() {
     assert!(e < 0.08, "threshold 16 differs from flat splatting by {e:.4} relative RMSE");
 }
 
+/// Mean of an RGBA image's colour channels.
+fn mean_rgb(img: &[f32]) -> f64 {
+    img.chunks(4).map(|p| (p[0] + p[1] + p[2]) as f64).sum::<f64>() / (img.len() / 4 * 3) as f64
+}
+
+/// The largest difference between two images, in half-float units in the last place: 2^(e - 10)
+/// for a value in [2^e, 2^(e + 1)), 2^-24 below the normal range. (2^-10 of the value itself
+/// would be up to two ulps.)
+fn worst_half_ulps(a: &[f32], b: &[f32]) -> f64 {
+    let ulp = |v: f32| 2f64.powf((v.abs() as f64).log2().floor() - 10.0).max(2f64.powi(-24));
+    a.iter().zip(b).map(|(x, y)| (x - y).abs() as f64 / ulp(x.max(*y))).fold(0.0, f64::max)
+}
+
 /// Splats whose reach lies outside the view add to no pixel, so the cut drops them: on the marble
 /// bust's face (192 x 256; most of the bust is off screen) both techniques render the same image
 /// with and without the culling, and draw under 0.6 of the splats (measured: 0.50 flat, 0.48
@@ -508,15 +521,44 @@ fn splats_out_of_view_are_not_drawn_and_change_nothing() {
         let run = |cull: bool| render_counting(&ctx, &scene, technique, 256, |o| o.splat.cull = cull);
         let (all, all_n) = run(false);
         let (culled, culled_n) = run(true);
-        let mean = all.chunks(4).map(|p| (p[0] + p[1] + p[2]) as f64).sum::<f64>() / (all.len() / 4 * 3) as f64;
-        // In half-float units in the last place: 2^(e - 10) for a value in [2^e, 2^(e + 1)),
-        // 2^-24 below the normal range. (2^-10 of the value itself would be up to two ulps.)
-        let ulp = |v: f32| 2f64.powf((v.abs() as f64).log2().floor() - 10.0).max(2f64.powi(-24));
-        let worst = all.iter().zip(&culled).map(|(a, b)| (a - b).abs() as f64 / ulp(a.max(*b))).fold(0.0, f64::max);
+        let (mean, worst) = (mean_rgb(&all), worst_half_ulps(&all, &culled));
         eprintln!("{technique:?}: {culled_n} of {all_n} splats in view, largest difference {worst:.2} half-float ulps");
         assert!(mean > 0.01, "{technique:?}: the face is dark (mean {mean})");
         assert!(worst <= 1.0, "{technique:?}: culling changes a value by {worst:.2} half-float ulps");
         assert!(culled_n < 0.6 * all_n, "{technique:?}: {culled_n} of {all_n} splats drawn with culling");
+    }
+    drop(ctx);
+    assert!(log.messages().is_empty(), "{}", log.messages().join("\n"));
+}
+
+/// A splat's quad covers the sphere outside which it adds nothing (splat.glsl
+/// `splat_quad_reach`): drawing every quad over the whole target instead gives the same image,
+/// for both techniques, on the marble bust's face at 96 x 128 with 64^2 samples (every Gaussian
+/// splatted by flat splatting, the narrow ones at the pixel-footprint floor, whose reach grows
+/// with the pixel's distance; the wide ones at half resolution by splat-hier). Culling is off in
+/// both, since it uses the same reach. "The same" is to one half-float unit in the last place, as
+/// for culling above. A quad reach of 0.85 of the Gaussians' cut-off radius passes the energy
+/// and profile tests but fails here.
+#[test]
+fn splat_quads_cover_everything_their_splats_add_to() {
+    let scene = marble_face();
+    let ctx = common::validated_context();
+    let log = ctx.validation_log();
+    for technique in [Technique::Splat, Technique::SplatHier] {
+        let run = |whole: bool| {
+            let mut o = RenderOptions::for_scene(&scene);
+            (o.width, o.height, o.technique) = (96, 128, technique);
+            o.splat.resolution = Some(64);
+            o.splat.cull = false;
+            o.splat.whole_quads = whole;
+            let mut r = Renderer::new(&ctx, &scene, o).unwrap();
+            r.render().unwrap().hdr_rgba32f
+        };
+        let (tight, whole) = (run(false), run(true));
+        let (mean, worst) = (mean_rgb(&tight), worst_half_ulps(&tight, &whole));
+        eprintln!("{technique:?}: whole-target quads change a value by at most {worst:.2} half-float ulps");
+        assert!(mean > 0.01, "{technique:?}: the face is dark (mean {mean})");
+        assert!(worst <= 1.0, "{technique:?}: the quads' reach drops {worst:.2} half-float ulps");
     }
     drop(ctx);
     assert!(log.messages().is_empty(), "{}", log.messages().join("\n"));

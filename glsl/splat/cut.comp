@@ -232,9 +232,9 @@ void main() {
             vmax = max(vmax, m.weights[k].a);
         }
     }
-    float spx_max = frame.ambient.w * depth * max(pc.low_factor, 1.0);
-    vmax = max(max(vmax + extra_var, 0.35 * n.spacing.x), 0.25 * spx_max * spx_max);
-    if (pc.cull != 0u && (any_f || any_l) && sphere_outside_view(n.pos_area.xyz, splat_reach(vmax, pc.cutoff, spx_max))) {
+    vmax = max(vmax + extra_var, 0.35 * n.spacing.x);
+    float reach = splat_quad_reach(vmax, pc.cutoff, frame.ambient.w * max(pc.low_factor, 1.0), depth);
+    if (pc.cull != 0u && (any_f || any_l) && sphere_outside_view(n.pos_area.xyz, reach)) {
         return;
     }
     if (any_f) {

@@ -14,6 +14,7 @@ layout(push_constant) uniform Push {
     float focal_y;
     float aspect;
     uint capacity;
+    uint whole;        // 1: every quad covers the whole target (a check of the reach)
 } pc;
 
 // The splat, from splat.vert (which reads the storage buffers once per vertex).

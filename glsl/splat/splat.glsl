@@ -57,12 +57,27 @@ float near_share(int k, float sigma, float spx) {
     return k < NEAR_GAUSSIANS ? 1.0 - smoothstep(NEAR_FULL_PIXELS * spx, NEAR_NONE_PIXELS * spx, sigma) : 0.0;
 }
 
-// The radius (mm) of the sphere around a splat outside which its Gaussians (the widest of
-// variance vmax, mm^2) fall below `cutoff` of their peak, with a margin for pixels that see a
-// wider footprint (slanted surfaces) and for the 3D distance across curved parts, plus the pixel
-// footprint spx (mm). The splat's quad covers it; outside the view it reaches no pixel.
+// A generous reach (mm) of Gaussians whose widest has variance vmax (mm^2): where they fall
+// below `cutoff` of their peak, with a 25 % margin, plus the pixel footprint spx (mm). The cut's
+// thin-part rule (`unseen_within_reach`) asks whether the seen surface lies within it of a
+// sample; splat quads and view culling use the tight splat_quad_reach.
 float splat_reach(float vmax, float cutoff, float spx) {
     return 1.25 * sqrt(2.0 * vmax * log(1.0 / cutoff)) + spx;
+}
+
+// The radius (mm) of the sphere around a splat at distance `dist` (mm) from the camera outside
+// which splat.frag adds nothing: it drops Gaussian k at a pixel whose surface point lies more
+// than sqrt(2 v log(1 / cutoff)) from the splat, with v the larger of v_k (at most vmax: the
+// Gaussians' variances with the node's spread and the spacing floor) and the pixel-footprint
+// floor 0.25 spx^2, where spx = mm_per_px times the point's distance from the camera, at most
+// dist + the radius (solved for). Distance is 3D, so every pixel that gets any of the splat sees
+// a point inside this sphere; its quad covers the sphere's screen footprint, widened by a pixel
+// for the low-resolution G-buffer, whose points lie anywhere in their 2x2 block. The quads once
+// used splat_reach, whose 25 % margin drew about 1.5 times the fragments for nothing.
+float splat_quad_reach(float vmax, float cutoff, float mm_per_px, float dist) {
+    float c = sqrt(2.0 * log(1.0 / cutoff));
+    float h = 0.5 * mm_per_px * c;  // the floor's reach per mm of distance
+    return max(c * sqrt(vmax), h * dist / max(1.0 - h, 1e-3)) + mm_per_px * dist;
 }
 
 float luminance(vec3 c) {

@@ -16,6 +16,7 @@ layout(push_constant) uniform Push {
     float focal_y;     // 1 / tan(fov_y / 2)
     float aspect;      // width / height
     uint capacity;
+    uint whole;        // 1: every quad covers the whole target (a check of the reach)
 } pc;
 
 // What the fragments need of the splat, so that they load nothing from the storage buffers (on
@@ -40,7 +41,6 @@ void main() {
     out_pos_obj = vec4(s.pos_var.xyz, s.flux_obj.a);
     out_flux = vec4(s.flux_obj.rgb, 0.0);
     vec4 c = frame.view_proj * vec4(s.pos_var.xyz, 1.0);
-    float spx = (frame.ambient.w * pc.scale) * max(c.w, 1.0);
     float vmax = 0.0;
     vec4 drawn[MAX_GAUSSIANS];
     int n = 0;
@@ -48,7 +48,7 @@ void main() {
         float w = splat_weight(s, k);
         if (w > 0.0) {
             float v = max(m.weights[k].a + s.pos_var.w, s.misc.x);
-            vmax = max(vmax, max(v, 0.25 * spx * spx));
+            vmax = max(vmax, v);
             drawn[n] = vec4(w * m.weights[k].rgb, v);
             n++;
         }
@@ -57,11 +57,11 @@ void main() {
     for (int k = 0; k < MAX_GAUSSIANS; k++) {
         out_gauss[k] = k < n ? drawn[k] : vec4(0.0, 0.0, 0.0, 1.0);
     }
-    float r = splat_reach(vmax, pc.cutoff, spx);
+    float r = splat_quad_reach(vmax, pc.cutoff, frame.ambient.w * pc.scale, distance(frame.camera_position.xyz, s.pos_var.xyz));
     int corner = gl_VertexIndex % 6;
     vec2 q = vec2(corner == 1 || corner == 2 || corner == 4 ? 1.0 : -1.0, corner == 2 || corner == 4 || corner == 5 ? 1.0 : -1.0);
-    if (c.w - r <= 1.0) {
-        // The sphere reaches the camera: cover the whole target.
+    if (c.w - r <= 1.0 || pc.whole != 0u) {
+        // The sphere reaches the camera (or the check of the reach): cover the whole target.
         gl_Position = vec4(q, 0.5, 1.0);
         return;
     }

@@ -110,6 +110,9 @@ pub struct SplatSettings {
     /// Offset of the light-view sample grid, in texels (`LightViewMaps::with_jitter`; zero
     /// but for the splat sweep's supersampled reference).
     pub light_view_jitter: [f32; 2],
+    /// Draw every splat's quad over the whole target instead of its reach. Only to check that
+    /// the reach (splat.glsl `splat_quad_reach`) drops no fragment that adds anything.
+    pub whole_quads: bool,
 }
 
 impl Default for SplatSettings {
@@ -123,6 +126,7 @@ impl Default for SplatSettings {
             near_field: true,
             cull: true,
             light_view_jitter: [0.0; 2],
+            whole_quads: false,
         }
     }
 }
@@ -504,6 +508,7 @@ impl SubsurfaceTechnique for SplatTechnique {
             gbuffer_sampler: &cx.samplers.nearest,
             push: push(1.0),
             capacity: self.capacity,
+            whole: self.settings.whole_quads,
             gbuffer: &t.gbuffer,
             accum: &t.accum,
         };

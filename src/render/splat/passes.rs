@@ -468,6 +468,8 @@ pub struct DrawPass<'p> {
     /// scale, cutoff, focal_y, aspect.
     pub push: [f32; 4],
     pub capacity: u32,
+    /// Every quad covers the whole target (`SplatSettings::whole_quads`).
+    pub whole: bool,
     pub gbuffer: &'p Image,
     pub accum: &'p Image,
 }
@@ -481,6 +483,7 @@ struct DrawPush {
     focal_y: f32,
     aspect: f32,
     capacity: u32,
+    whole: u32,
 }
 
 impl Pass for DrawPass<'_> {
@@ -523,6 +526,7 @@ impl Pass for DrawPass<'_> {
             focal_y: d.push[2],
             aspect: d.push[3],
             capacity: d.capacity,
+            whole: d.whole as u32,
         };
         rec.push_constants(p, bytemuck::bytes_of(&push))?;
         rec.draw_indirect(d.args, 0, 1, ARGS_BYTES as u32);
