@@ -531,23 +531,34 @@ fn splats_out_of_view_are_not_drawn_and_change_nothing() {
     assert!(log.messages().is_empty(), "{}", log.messages().join("\n"));
 }
 
-/// A splat's quad covers the sphere outside which it adds nothing (splat.glsl
-/// `splat_quad_reach`): drawing every quad over the whole target instead gives the same image,
-/// for both techniques, on the marble bust's face at 96 x 128 with 64^2 samples (every Gaussian
-/// splatted by flat splatting, the narrow ones at the pixel-footprint floor, whose reach grows
-/// with the pixel's distance; the wide ones at half resolution by splat-hier). Culling is off in
-/// both, since it uses the same reach. "The same" is to one half-float unit in the last place, as
-/// for culling above. A quad reach of 0.85 of the Gaussians' cut-off radius passes the energy
-/// and profile tests but fails here.
+/// A splat's quad covers the screen footprint of the sphere outside which it adds nothing
+/// (splat.glsl `splat_quad_reach`, splat.vert): drawing every quad over the whole target instead
+/// gives the same image, for both techniques (flat splatting splats every Gaussian, the narrow
+/// ones at the pixel-footprint floor, whose reach grows with the pixel's distance; splat-hier the
+/// wide ones at half resolution), with 64^2 samples, on the marble bust's face at 96 x 128 and on
+/// a 90 degree view close to it at 192 x 256. Culling is off in both, since it uses the same
+/// reach. "The same" is to one half-float unit in the last place, as for culling above. A quad
+/// reach of 0.85 of the Gaussians' cut-off radius passes the energy and profile tests but fails
+/// here. Two things are derived, not caught at these sizes (each off by at most one unit without
+/// it): the footprint's widening off the view axis and the low-resolution G-buffer's margin.
 #[test]
 fn splat_quads_cover_everything_their_splats_add_to() {
-    let scene = marble_face();
+    // Also a 90 degree view close to the bust, which it fills nearly to the edges.
+    let mut wide = common::load_scene_with_uvs("scenes/marble.toml");
+    wide.camera.fov_y_deg = 90.0;
+    wide.camera.position = Vec3::new(0.0, 380.0, 260.0);
+    wide.camera.target = Vec3::new(0.0, 380.0, 0.0);
     let ctx = common::validated_context();
     let log = ctx.validation_log();
-    for technique in [Technique::Splat, Technique::SplatHier] {
+    for (scene, technique, (w, h)) in [
+        (marble_face(), Technique::Splat, (96, 128)),
+        (marble_face(), Technique::SplatHier, (96, 128)),
+        (wide.clone(), Technique::Splat, (192, 256)),
+        (wide, Technique::SplatHier, (192, 256)),
+    ] {
         let run = |whole: bool| {
             let mut o = RenderOptions::for_scene(&scene);
-            (o.width, o.height, o.technique) = (96, 128, technique);
+            (o.width, o.height, o.technique) = (w, h, technique);
             o.splat.resolution = Some(64);
             o.splat.cull = false;
             o.splat.whole_quads = whole;
@@ -556,9 +567,10 @@ fn splat_quads_cover_everything_their_splats_add_to() {
         };
         let (tight, whole) = (run(false), run(true));
         let (mean, worst) = (mean_rgb(&tight), worst_half_ulps(&tight, &whole));
-        eprintln!("{technique:?}: whole-target quads change a value by at most {worst:.2} half-float ulps");
-        assert!(mean > 0.01, "{technique:?}: the face is dark (mean {mean})");
-        assert!(worst <= 1.0, "{technique:?}: the quads' reach drops {worst:.2} half-float ulps");
+        let view = scene.camera.fov_y_deg;
+        eprintln!("{technique:?}, {view} degree view: whole-target quads change a value by at most {worst:.2} half-float ulps");
+        assert!(mean > 0.01, "{technique:?}, {view} degree view: the bust is dark (mean {mean})");
+        assert!(worst <= 1.0, "{technique:?}, {view} degree view: the quads' reach drops {worst:.2} half-float ulps");
     }
     drop(ctx);
     assert!(log.messages().is_empty(), "{}", log.messages().join("\n"));

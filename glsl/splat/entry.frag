@@ -41,9 +41,10 @@ void main() {
         }
         sum += e * n_dot_l * sss_entry(n_dot_l, s.spec_scale, s.roughness) * shadow_at(i, in_world, s.n);
     }
-    // The surface area the pixel covers, over that of a pixel facing the camera (the triangle's
-    // own plane: derivatives stay within one triangle), clamped at grazing angles as the
-    // light-view samples' areas are.
+    // The surface area the pixel covers (the triangle's own plane: derivatives stay within one
+    // triangle), over (frame.ambient.w x distance)^2 (a camera-facing pixel's on the view axis;
+    // near.comp normalises, so only the ratio between neighbours counts), clamped at grazing
+    // angles as the light-view samples' areas are.
     float spx = frame.ambient.w * distance(frame.camera_position.xyz, in_world);
     float area = min(length(cross(dFdx(in_world), dFdy(in_world))) / max(spx * spx, 1e-30), 10.0);
     out_entry = vec4(sum * pow(s.albedo, vec3(pc.params.w)) * area, area);

@@ -71,13 +71,13 @@ float splat_reach(float vmax, float cutoff, float spx) {
 // Gaussians' variances with the node's spread and the spacing floor) and the pixel-footprint
 // floor 0.25 spx^2, where spx = mm_per_px times the point's distance from the camera, at most
 // dist + the radius (solved for). Distance is 3D, so every pixel that gets any of the splat sees
-// a point inside this sphere; its quad covers the sphere's screen footprint, widened by a pixel
-// for the low-resolution G-buffer, whose points lie anywhere in their 2x2 block. The quads once
-// used splat_reach, whose 25 % margin drew about 1.5 times the fragments for nothing.
+// a point inside this sphere: splat.vert's quad covers the sphere's screen footprint (and the
+// cut culls the splats whose sphere lies outside the view). The quads once took a 25 % margin
+// on top, which drew about half again the fragments for nothing.
 float splat_quad_reach(float vmax, float cutoff, float mm_per_px, float dist) {
     float c = sqrt(2.0 * log(1.0 / cutoff));
     float h = 0.5 * mm_per_px * c;  // the floor's reach per mm of distance
-    return max(c * sqrt(vmax), h * dist / max(1.0 - h, 1e-3)) + mm_per_px * dist;
+    return max(c * sqrt(vmax), h * dist / max(1.0 - h, 1e-3));
 }
 
 float luminance(vec3 c) {

@@ -65,6 +65,20 @@ void main() {
         gl_Position = vec4(q, 0.5, 1.0);
         return;
     }
-    vec2 ndc = c.xy / c.w + q * vec2(pc.focal_y / pc.aspect, pc.focal_y) * r / (c.w - r);
-    gl_Position = vec4(ndc, 0.5, 1.0);
+    // The sphere's screen footprint, per axis, between its tangent planes through the eye: with
+    // u = a / z the tangent of the centre's angle off the view axis (a lateral, z = c.w depth),
+    // the footprint spans (u z^2 -/+ r sqrt(z^2 (1 + u^2) - r^2)) / (z^2 - r^2) in tangent units.
+    // Off the axis that is wider outwards than the on-axis r / (z - r). The low-resolution
+    // G-buffer's points lie anywhere in their pixel's block of full-resolution pixels (and, for
+    // odd sizes, drift by up to half a low-resolution pixel): the quad takes scale - 1 more
+    // full-resolution pixels each side (frame.ambient.w: tangent units per pixel).
+    vec2 f = vec2(pc.focal_y / pc.aspect, pc.focal_y);  // NDC per tangent unit
+    vec2 u = (c.xy / c.w) / f;
+    float z2 = c.w * c.w;
+    float r2 = r * r;
+    vec2 root = r * sqrt(z2 * (1.0 + u * u) - r2);
+    float margin = (pc.scale - 1.0) * frame.ambient.w;
+    vec2 lo = (u * z2 - root) / (z2 - r2) - margin;
+    vec2 hi = (u * z2 + root) / (z2 - r2) + margin;
+    gl_Position = vec4(mix(lo, hi, 0.5 * q + 0.5) * f, 0.5, 1.0);
 }
