@@ -622,3 +622,39 @@ fn light_view_jitter_offsets_the_samples_by_that_fraction_of_a_texel() {
     drop(ctx);
     assert!(log.messages().is_empty(), "{}", log.messages().join("\n"));
 }
+
+/// The splat sweep's supersampled reference: the mean of 2 x 2 flat renders with 16^2
+/// light-view samples whose grids are offset by -1/4 and +1/4 texel, each with `spacing_divisor`
+/// 2, is flat splatting of 32^2 samples: the four grids' texel centres are the finer grid's,
+/// each sample's flux is its irradiance times a texel area four times the finer one's, and each
+/// leaf spreads over the finer grid's texel (and takes its spacing floor). Under the narrow spot
+/// the coarse texels are 0.49 mm wide, so a leaf's spread over its own texel (a / 12 = 0.02
+/// mm^2 per axis) widens the narrowest Gaussian (0.25 mm^2) by 8 %: with divisor 1 the mean is
+/// 4.3 % off, about as far as one 16^2 render (4.7 %). Tolerance 0.5 % relative RMSE (measured
+/// 0.2 %; 32^2 and 64^2 differ by 1.0 %).
+#[test]
+fn offset_renders_average_to_the_finer_grid() {
+    let ctx = common::validated_context();
+    let log = ctx.validation_log();
+    let scene = slab_scene(spot(), SPOT_INTENSITY);
+    let render = |samples: u32, jitter: [f32; 2], divisor: f32| {
+        let mut o = options(&scene, Technique::Splat);
+        (o.width, o.height) = (128, 128);
+        o.splat.resolution = Some(samples);
+        o.splat.light_view_jitter = jitter;
+        o.splat.spacing_divisor = divisor;
+        Renderer::new(&ctx, &scene, o).unwrap().render().unwrap().hdr_rgba32f
+    };
+    let fine = render(32, [0.0; 2], 1.0);
+    let mut mean = vec![0.0f32; fine.len()];
+    for (jx, jy) in [(-0.25, -0.25), (0.25, -0.25), (-0.25, 0.25), (0.25, 0.25)] {
+        let img = render(16, [jx, jy], 2.0);
+        mean.iter_mut().zip(&img).for_each(|(m, v)| *m += 0.25 * v);
+    }
+    let e = rel_rmse(&mean, &fine);
+    eprintln!("mean of four offset 16^2 renders against 32^2: relative RMSE {e:.5}");
+    assert!(mean_rgb(&fine) > 1e-3, "the slab is dark");
+    assert!(e < 5e-3, "mean of four offset 16^2 renders differs from 32^2 by {e:.5} relative RMSE");
+    drop(ctx);
+    assert!(log.messages().is_empty(), "{}", log.messages().join("\n"));
+}

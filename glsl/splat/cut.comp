@@ -46,6 +46,9 @@ layout(push_constant) uniform Push {
     uint near;            // 1: the narrow Gaussians are gathered in the near field (near.comp)
     float cutoff;         // a Gaussian's splat ends where it falls below this fraction of its peak
     uint cull;            // 1: splats whose reach lies outside the view are not drawn
+    float spacing_scale;  // of the spacing floor and the leaves' texel spread: 1, or 1 / N^2 for
+                          // one of N x N offset grids averaged into one render
+                          // (SplatSettings::spacing_divisor)
 } pc;
 
 float soft(float e0, float e1, float x) {
@@ -129,7 +132,7 @@ void emit(bool low, uint level, Node n, float extra_var, float w[MAX_GAUSSIANS])
     s.flux_obj = vec4(n.flux_m2.rgb, n.info.x);
     s.weights0 = vec4(w[0], w[1], w[2], w[3]);
     s.weights1 = vec4(w[4], w[5], w[6], w[7]);
-    s.misc = vec4(0.35 * n.spacing.x, 0.0, 0.0, 0.0);
+    s.misc = vec4(0.35 * pc.spacing_scale * n.spacing.x, 0.0, 0.0, 0.0);
     if (low) {
         uint i = atomicAdd(low_args.instance_count, 1u);
         atomicAdd(low_args.per_level[min(level, 15u)], 1u);
@@ -172,7 +175,9 @@ void main() {
     if (has_parent) {
         parent = nodes[level_offset(level + 1u) + (y / 2u) * (size / 2u) + x / 2u];
     }
-    float extra_var = 0.5 * n.flux_m2.a;
+    // A leaf spreads over its texel (leaves.comp: a / 6 of mean squared distance, a / 12 per
+    // axis); one of N x N offset grids spreads over the finer union grid's texel.
+    float extra_var = 0.5 * n.flux_m2.a * (level == 0u ? pc.spacing_scale : 1.0);
     float depth = max(distance(frame.camera_position.xyz, n.pos_area.xyz), 1.0);
     float low_spx = frame.ambient.w * depth * pc.low_factor;
     float wf[MAX_GAUSSIANS];
@@ -232,7 +237,7 @@ void main() {
             vmax = max(vmax, m.weights[k].a);
         }
     }
-    vmax = max(vmax + extra_var, 0.35 * n.spacing.x);
+    vmax = max(vmax + extra_var, 0.35 * pc.spacing_scale * n.spacing.x);
     float reach = splat_quad_reach(vmax, pc.cutoff, frame.ambient.w * max(pc.low_factor, 1.0), depth);
     if (pc.cull != 0u && (any_f || any_l) && sphere_outside_view(n.pos_area.xyz, reach)) {
         return;

@@ -5,7 +5,8 @@
 //! nodes of a 2048² map need more than the 128 MiB a storage buffer is sure to bind): the mean
 //! of N x N flat renders at the dense size (`--dense-resolution`) whose light-view grids are
 //! offset from each other by 1/N texel (`--reference-jitter`), which together sample every
-//! surface as one (N x dense)² map would. One dense map is not converged: on the skin scene at
+//! surface as one (N x dense)² map would; each takes the spacing floor of that finer grid
+//! (`SplatSettings::spacing_divisor`), so their mean is flat splatting of its samples. One dense map is not converged: on the skin scene at
 //! 1024², flat splatting is 3.4 % in relative RMSE from texture-space diffusion's reference path
 //! and splat-hier, whose near field shades every pixel, 1.7 %; against the dense flat run as
 //! the reference the dense run's own sampling error counted against splat-hier. Flat splatting
@@ -59,11 +60,13 @@ struct RunSpec {
     threshold: f32,
     /// Of the light-view grid, in texels.
     jitter: [f32; 2],
+    /// `SplatSettings::spacing_divisor`: N for one of the reference's N x N renders.
+    divisor: u32,
 }
 
 impl RunSpec {
     fn new(technique: Technique, resolution: u32, threshold: f32) -> Self {
-        RunSpec { technique, resolution, threshold, jitter: [0.0; 2] }
+        RunSpec { technique, resolution, threshold, jitter: [0.0; 2], divisor: 1 }
     }
 }
 
@@ -76,7 +79,7 @@ fn render_run(
     spec: RunSpec,
     timed: bool,
 ) -> Result<Run> {
-    let RunSpec { technique, resolution, threshold, jitter } = spec;
+    let RunSpec { technique, resolution, threshold, jitter, divisor } = spec;
     let mut o = RenderOptions::for_scene(scene);
     o.width = args.width.unwrap_or(o.width);
     o.height = args.height.unwrap_or(o.height);
@@ -84,6 +87,7 @@ fn render_run(
     o.splat.resolution = Some(resolution);
     o.splat.threshold = threshold;
     o.splat.light_view_jitter = jitter;
+    o.splat.spacing_divisor = divisor as f32;
     let mut r = Renderer::new(ctx, scene, o).with_context(|| format!("cannot set up {technique:?}"))?;
     let (warmup, frames) = if timed { (args.warmup, args.frames.max(1)) } else { (0, 1) };
     for _ in 0..warmup {
@@ -189,7 +193,11 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let mut reference: Option<Linear> = None;
     for j in 0..n * n {
         let offset = |i: u32| (i as f32 + 0.5) / n as f32 - 0.5;
-        let spec = RunSpec { jitter: [offset(j % n), offset(j / n)], ..RunSpec::new(Technique::Splat, dense, 0.0) };
+        let spec = RunSpec {
+            jitter: [offset(j % n), offset(j / n)],
+            divisor: n,
+            ..RunSpec::new(Technique::Splat, dense, 0.0)
+        };
         let run = render_run(&ctx, &scene, args, spec, false)?;
         match &mut reference {
             None => reference = Some(run.image),

@@ -110,6 +110,12 @@ pub struct SplatSettings {
     /// Offset of the light-view sample grid, in texels (`LightViewMaps::with_jitter`; zero
     /// but for the splat sweep's supersampled reference).
     pub light_view_jitter: [f32; 2],
+    /// N where this render is one of N x N whose light-view grids are offset by 1/N texel and
+    /// whose mean is taken (the splat sweep's reference), else 1: the samples' spacing floor
+    /// (splat.glsl `Splat::misc`) and each leaf's spread over its texel are then those of the
+    /// grids' union, whose samples lie 1/N as far apart, so that the mean is flat splatting of
+    /// the union's samples.
+    pub spacing_divisor: f32,
     /// Draw every splat's quad over the whole target instead of its reach. Only to check that
     /// the reach (splat.glsl `splat_quad_reach`) drops no fragment that adds anything.
     pub whole_quads: bool,
@@ -126,6 +132,7 @@ impl Default for SplatSettings {
             near_field: true,
             cull: true,
             light_view_jitter: [0.0; 2],
+            spacing_divisor: 1.0,
             whole_quads: false,
         }
     }
@@ -482,6 +489,7 @@ impl SubsurfaceTechnique for SplatTechnique {
                 near: self.near(),
                 cutoff: self.settings.cutoff,
                 cull: self.settings.cull,
+                spacing_divisor: self.settings.spacing_divisor,
                 uniforms: shading.uniforms,
                 gbuffer: &t.gbuffer,
                 sampler: &cx.samplers.nearest,

@@ -225,6 +225,8 @@ pub struct CutPass<'p> {
     pub cutoff: f32,
     /// Splats whose reach lies outside the view are not drawn (`SplatSettings::cull`).
     pub cull: bool,
+    /// `SplatSettings::spacing_divisor`.
+    pub spacing_divisor: f32,
     pub uniforms: &'p Buffer,
     /// The camera's G-buffer (with the near field: which samples it sees).
     pub gbuffer: &'p Image,
@@ -246,6 +248,7 @@ struct CutPush {
     near: u32,
     cutoff: f32,
     cull: u32,
+    spacing_scale: f32,
 }
 
 /// A Gaussian goes to the low-resolution target when its sigma spans this many of its pixels.
@@ -296,6 +299,7 @@ impl Pass for CutPass<'_> {
             near: self.near as u32,
             cutoff: self.cutoff,
             cull: self.cull as u32,
+            spacing_scale: 1.0 / (self.spacing_divisor * self.spacing_divisor),
         };
         rec.push_constants(p, bytemuck::bytes_of(&push))?;
         rec.dispatch(self.forest.nodes.div_ceil(64), 1, 1);
