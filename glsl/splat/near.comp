@@ -15,8 +15,8 @@
 // thin part lit from behind) is not here: the cut splats those samples' near share from their
 // leaves (cut.comp `unseen_within_reach`).
 //
-// Separably, in two passes: HORIZONTAL (near_h.comp) sums E A G_k and A G_k along the row into one
-// target per Gaussian, this pass sums those down the column and divides. Exact where the
+// Separably, in two passes: HORIZONTAL (near_h.comp) sums E A G_k and A G_k along the row into
+// one target per Gaussian, this pass sums those down the column and divides. Exact where the
 // screen's axes fall on orthogonal directions of the surface (a 2D Gaussian is the product of
 // two 1D ones); elsewhere the kernel's shape is off by the axes' skew, not its energy.
 layout(local_size_x = 8, local_size_y = 8) in;

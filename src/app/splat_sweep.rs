@@ -5,12 +5,13 @@
 //! nodes of a 2048² map need more than the 128 MiB a storage buffer is sure to bind): the mean
 //! of N x N flat renders at the dense size (`--dense-resolution`) whose light-view grids are
 //! offset from each other by 1/N texel (`--reference-jitter`), which together sample every
-//! surface as one (N x dense)² map would; each takes the spacing floor of that finer grid
-//! (`SplatSettings::spacing_divisor`), so their mean is flat splatting of its samples. One dense map is not converged: on the skin scene at
-//! 1024², flat splatting is 3.4 % in relative RMSE from texture-space diffusion's reference path
-//! and splat-hier, whose near field shades every pixel, 1.7 %; against the dense flat run as
-//! the reference the dense run's own sampling error counted against splat-hier. Flat splatting
-//! is then run at the dense size and with coarser sample sets (the dense size / 2, / 4, / 8), and
+//! surface as one (N x dense)² map would. Each takes that finer grid's spacing floor and texel
+//! spread (`SplatSettings::spacing_divisor`), so their mean is flat splatting of its samples.
+//! One dense map is not converged: on the skin scene, flat splatting of 1024² samples is 2.2 %
+//! in relative RMSE from the 2048² reference (and 3.4 % from texture-space diffusion's
+//! reference path, where splat-hier, whose near field shades every pixel, is 1.7 %); as the
+//! reference, the dense run's own sampling error counted against splat-hier. Flat splatting is
+//! then run at the dense size and with coarser sample sets (the dense size / 2, / 4, / 8), and
 //! splat-hier at the dense size with each cluster threshold. For every run: relative RMSE of the
 //! linear image against the reference over the covered pixels, splats drawn, and the splat
 //! passes' time (median over the timed frames of `splat.draw` + `splat.draw_low` and, for
