@@ -557,13 +557,12 @@ fn splat_quads_cover_everything_their_splats_add_to() {
         (wide, Technique::SplatHier, (192, 256)),
     ] {
         let run = |whole: bool| {
-            let mut o = RenderOptions::for_scene(&scene);
-            (o.width, o.height, o.technique) = (w, h, technique);
-            o.splat.resolution = Some(64);
-            o.splat.cull = false;
-            o.splat.whole_quads = whole;
-            let mut r = Renderer::new(&ctx, &scene, o).unwrap();
-            r.render().unwrap().hdr_rgba32f
+            let tweak = |o: &mut RenderOptions| {
+                (o.width, o.height) = (w, h);
+                o.splat.cull = false;
+                o.splat.whole_quads = whole;
+            };
+            render_counting(&ctx, &scene, technique, 64, tweak).0
         };
         let (tight, whole) = (run(false), run(true));
         let (mean, worst) = (mean_rgb(&tight), worst_half_ulps(&tight, &whole));
