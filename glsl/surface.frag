@@ -31,14 +31,12 @@ layout(set = 0, binding = 6) uniform sampler2D tsd_exitance;
 layout(set = 0, binding = 7, std140) uniform TsdBlock {
     TsdParams tsd;
 };
-#ifndef TSM_BACK
 layout(set = 0, binding = 8) uniform sampler2D tsd_shadow;
-#else
-// With translucency the shadow factors come from the shadow maps per pixel, as the reference's:
-// the push descriptor set holds 32 descriptors, and the translucency term's take the place.
+#ifdef TSM_BACK
 // The per-pixel translucency term on the optimised path reads the chain's levels (the irradiance
 // map for the narrow Gaussians; tsd/adaptive.rs translucency_levels) and the stretch map at the
-// largest resolution (whose texel tsd.params.z counts).
+// largest resolution (whose texel tsd.params.z counts). With the light-view maps, 25 of the push
+// descriptor set's 32 descriptors.
 layout(set = 0, binding = 9) uniform sampler2D levels[MAX_GAUSSIANS];
 layout(set = 0, binding = 13) uniform sampler2D stretch_map;
 #endif
@@ -78,8 +76,7 @@ layout(set = 0, binding = 12) uniform sampler2D splat_near;
 #endif
 
 #ifdef TSM_BACK
-layout(set = 0, binding = 11) uniform sampler2D tsm_uv_object[MAX_LIGHTS];
-layout(set = 0, binding = 12) uniform sampler2D tsm_normal[MAX_LIGHTS];
+layout(set = 0, binding = 11) uniform usampler2D tsm_geometry[MAX_LIGHTS];
 #endif
 
 #include "brdf.glsl"
@@ -291,10 +288,8 @@ void main() {
     exitance += transmitted_exitance(in_world, s.n, t, max(max(st.x, st.y), 1e-6));
 #endif
     color += exitance * pow(s.albedo, vec3(1.0 - tsd.params.y)) * t_out / PI;
-#ifndef TSM_BACK
     // The texture-space shadow factors serve the specular below (MAX_LIGHTS = 4 channels).
     vec4 shadows = texture(tsd_shadow, t);
-#endif
 #elif defined(TSM_GATHER) || defined(SPLAT)
     // Ambient light reflects like the other techniques' (it enters their irradiance maps): with
     // the set's total reflectance sum(w_i), the albedo and the exit transmission.
@@ -320,7 +315,7 @@ void main() {
             continue;
         }
         float spec = s.spec_scale * specular_term(s.n, v, l, s.roughness, pc.params.y);
-#if defined(TSD_TEXTURE) && !defined(TSM_BACK)
+#if defined(TSD_TEXTURE)
         // Inside a penumbra (and where the map's texels straddle a shadow edge) the texel's
         // factor is too coarse for a highlight: those pixels filter the shadow map themselves.
         // So do highlights brighter than a white Lambertian surface: there the texel's factor

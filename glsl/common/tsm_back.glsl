@@ -1,6 +1,6 @@
 // The back point of a thin part, from the translucent shadow maps (d'Eon et al. 2007, modified
-// TSM). Needs frame.glsl, lights.glsl, tsm.glsl and the samplers tsm_uv_object (whose w is
-// the distance to the light) and tsm_normal (one per light). Shared by the per-pixel term
+// TSM). Needs frame.glsl, lights.glsl, tsm.glsl and the geometry-only light-view maps
+// tsm_geometry (one per light; packed as tsm.glsl describes). Shared by the per-pixel term
 // (surface.frag, TSM_BACK) and the texture-space one (tsd/irradiance.comp, TSM), so the two
 // differ only in where they evaluate.
 #ifndef LUCENT_TSM_BACK_GLSL
@@ -37,15 +37,15 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out 
         if (!tsm_project(i, world, uv_l)) {
             continue;
         }
-        ivec2 size = textureSize(tsm_uv_object[i], 0);
+        ivec2 size = textureSize(tsm_geometry[i], 0);
         ivec2 c = ivec2(uv_l * vec2(size));
         // The centre tap must be this object (below, centre_ok): without it, no filtering.
-        vec4 centre_uo = texelFetch(tsm_uv_object[i], clamp(c, ivec2(0), size - 1), 0);
-        if (centre_uo.z < 0.5 || uint(centre_uo.z - 0.5) != object) {
+        uvec4 centre_g = texelFetch(tsm_geometry[i], clamp(c, ivec2(0), size - 1), 0);
+        if (tsm_geometry_object(centre_g) != object + 1u) {
             continue;
         }
-        vec2 centre_uv = centre_uo.xy;
-        float centre_dist = centre_uo.w;
+        vec2 centre_uv = tsm_geometry_uv(centre_g);
+        float centre_dist = tsm_geometry_distance(centre_g);
         if (sigma_max > 0.0 && light_distance(i, world) - centre_dist - 2.0 > TSM_OPAQUE_SIGMAS * sigma_max) {
             continue;
         }
@@ -60,11 +60,11 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out 
         for (int y = -2; y <= 2; y++) {
             for (int x = -2; x <= 2; x++) {
                 ivec2 q = clamp(c + 2 * ivec2(x, y), ivec2(0), size - 1);
-                vec4 uo = texelFetch(tsm_uv_object[i], q, 0);
-                if (uo.z < 0.5 || uint(uo.z - 0.5) != object) {
+                uvec4 g = texelFetch(tsm_geometry[i], q, 0);
+                if (tsm_geometry_object(g) != object + 1u) {
                     continue;
                 }
-                float dq = uo.w;
+                float dq = tsm_geometry_distance(g);
                 // Taps across a depth discontinuity (another part of the object, seen past the
                 // silhouette) would mix unrelated thicknesses.
                 if (abs(dq - centre_dist) > 2.0) {
@@ -73,9 +73,10 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out 
                 centre_ok = centre_ok || (x == 0 && y == 0);
                 float w = exp(-0.5 * float(x * x + y * y));
                 sum += w * dq;
-                nb += w * texelFetch(tsm_normal[i], q, 0).xyz;
-                if (length(uo.xy - centre_uv) < 0.01) {
-                    uvb += w * uo.xy;
+                nb += w * tsm_geometry_normal(g);
+                vec2 uvq = tsm_geometry_uv(g);
+                if (length(uvq - centre_uv) < 0.01) {
+                    uvb += w * uvq;
                     uvb_w += w;
                 }
                 wsum += w;

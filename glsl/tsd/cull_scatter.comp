@@ -15,7 +15,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "frame.glsl"
 #include "tsm.glsl"
 layout(set = 0, binding = 3) uniform sampler2D gbuffer_world;
-layout(set = 0, binding = 4) uniform sampler2D tsm_uv_object[MAX_LIGHTS];
+layout(set = 0, binding = 4) uniform usampler2D tsm_geometry[MAX_LIGHTS];
 #endif
 layout(set = 0, binding = 1) uniform sampler2D gbuffer_map;
 layout(set = 0, binding = 5) uniform sampler2D gbuffer_footprint;
@@ -86,17 +86,17 @@ void main() {
         if (!tsm_project(i, world, uv_l)) {
             continue;
         }
-        ivec2 s = textureSize(tsm_uv_object[i], 0);
+        ivec2 s = textureSize(tsm_geometry[i], 0);
         ivec2 c = clamp(ivec2(uv_l * vec2(s)), ivec2(0), s - 1);
-        vec4 uo = texelFetch(tsm_uv_object[i], c, 0);
-        if (uo.z < 0.5 || uint(uo.z - 0.5) != pc.object) {
+        uvec4 g = texelFetch(tsm_geometry[i], c, 0);
+        if (tsm_geometry_object(g) != pc.object + 1u) {
             continue;
         }
         // Not where the part is too thick for any light through (the translucency term skips
         // those too: tsm.glsl, TSM_OPAQUE_SIGMAS).
-        float m_c = light_distance(i, world) - uo.w;
+        float m_c = light_distance(i, world) - tsm_geometry_distance(g);
         if (m_c - 2.0 <= TSM_OPAQUE_SIGMAS * pc.sigma_max) {
-            mark_footprint(uo.xy, fp.xy, fp.zw);
+            mark_footprint(tsm_geometry_uv(g), fp.xy, fp.zw);
         }
     }
 }

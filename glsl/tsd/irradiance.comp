@@ -26,8 +26,7 @@ layout(set = 0, binding = 12, std430) readonly buffer Tiles {
     uint tiles[];
 };
 #ifdef TSM
-layout(set = 0, binding = 14) uniform sampler2D tsm_uv_object[MAX_LIGHTS];
-layout(set = 0, binding = 15) uniform sampler2D tsm_normal[MAX_LIGHTS];
+layout(set = 0, binding = 14) uniform usampler2D tsm_geometry[MAX_LIGHTS];
 layout(set = 0, binding = 16, rgba32f) uniform writeonly image2D back_dst;
 #endif
 

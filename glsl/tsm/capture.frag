@@ -30,8 +30,9 @@ layout(location = 3) in vec4 in_tangent;
 // to the light (all that the translucency term needs of the position: GEOMETRY writes no
 // position map, and the filter's taps fetch one map less).
 #ifdef GEOMETRY
-layout(location = 0) out vec4 out_uv_object;
-layout(location = 1) out vec4 out_normal;     // geometric world normal facing the light; w: its cosine
+// All of it packed in one texel (tsm.glsl, tsm_geometry_*): one target to write, and one fetch
+// per tap of the translucency filter.
+layout(location = 0) out uvec4 out_geometry;
 #else
 layout(location = 0) out vec4 out_position;   // world xyz, distance to the light
 layout(location = 1) out vec4 out_uv_object;
@@ -75,10 +76,15 @@ void main() {
 #ifndef GEOMETRY
     out_position = vec4(in_world, dist);
 #endif
-    out_uv_object = vec4(in_uv.x, 1.0 - in_uv.y, float(pc.extra.y) + 1.0, dist);
     // The geometric normal (facing the light), not the normal-mapped one: the maps' users want
     // the shape (back-face thickness, splat clusters' coherence), not its fine detail. w: the
     // geometric cosine, so splatting knows how anisotropic the samples' spacing is.
     vec3 ng = normalize(in_normal);
-    out_normal = vec4(dot(ng, l) < 0.0 ? -ng : ng, cos_geo);
+    ng = dot(ng, l) < 0.0 ? -ng : ng;
+#ifdef GEOMETRY
+    out_geometry = tsm_geometry_pack(vec2(in_uv.x, 1.0 - in_uv.y), pc.extra.y + 1u, dist, ng);
+#else
+    out_uv_object = vec4(in_uv.x, 1.0 - in_uv.y, float(pc.extra.y) + 1.0, dist);
+    out_normal = vec4(ng, cos_geo);
+#endif
 }

@@ -5,7 +5,7 @@
 //! driver's alignment; `check_budget` refuses a scene that does not fit the device's heap budget.
 
 use super::gpu_types::{Vertex, MAX_LIGHTS};
-use super::lightview::{FLUX_FORMAT, MIP_FORMAT, NORMAL_FORMAT, POSITION_FORMAT, UV_FORMAT};
+use super::lightview::{FLUX_FORMAT, GEOMETRY_FORMAT, MIP_FORMAT, NORMAL_FORMAT, POSITION_FORMAT, UV_FORMAT};
 use super::passes::shadow::SHADOW_FORMAT;
 use super::passes::surface::{DEPTH_FORMAT, HDR_FORMAT};
 use super::passes::tonemap::LDR_FORMAT;
@@ -18,7 +18,7 @@ use crate::vk::{raw, MemoryBudget};
 pub fn texel_bytes(format: raw::Format) -> u64 {
     use raw::Format as F;
     match format {
-        F::R32G32B32A32_SFLOAT => 16,
+        F::R32G32B32A32_SFLOAT | F::R32G32B32A32_UINT => 16,
         F::R16G16B16A16_SFLOAT => 8,
         F::R8G8B8A8_UNORM | F::R8G8B8A8_SRGB | F::D32_SFLOAT | F::R32_UINT => 4,
         _ => 4,
@@ -164,13 +164,10 @@ pub fn estimate(scene: &Scene, options: &RenderOptions) -> MemoryEstimate {
             }
             let s = if splatting { splat_size } else { options.tsm.resolution.unwrap_or(l.shadow_map_size.min(2048)) };
             let flux = contents != Contents::Geometry;
-            // (The geometry-only maps have no position.)
-            let mut bytes = [UV_FORMAT, NORMAL_FORMAT, DEPTH_FORMAT]
-                .into_iter()
-                .chain(flux.then_some(POSITION_FORMAT))
-                .chain(flux.then_some(FLUX_FORMAT))
-                .map(|f| image(s, s, f))
-                .sum::<u64>();
+            // (The geometry-only maps pack all they have in one image.)
+            let colour: &[_] =
+                if flux { &[POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT, FLUX_FORMAT] } else { &[GEOMETRY_FORMAT] };
+            let mut bytes = colour.iter().chain(&[DEPTH_FORMAT]).map(|f| image(s, s, *f)).sum::<u64>();
             if hierarchy {
                 bytes += 2 * image(s * 3 / 4, s / 2, MIP_FORMAT);
             }

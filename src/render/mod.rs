@@ -631,7 +631,9 @@ impl Renderer {
     }
 
     /// Reads back one of the technique's images (RGBA16F or RGBA32F) as RGBA f32 (for tests and
-    /// debugging): (width, height, texels).
+    /// debugging): (width, height, texels). A geometry-only light-view map (RGBA32UI, packed as
+    /// glsl/common/tsm.glsl describes) reads as the map coordinate, object index + 1 and
+    /// distance to the light of each texel (its normal left out).
     pub fn read_image(&mut self, name: &str) -> VkResult<(u32, u32, Vec<f32>)> {
         self.wait_idle()?;
         let t = self.technique.as_ref().ok_or_else(|| VkError::Other("the baseline has no technique images".into()))?;
@@ -645,7 +647,7 @@ impl Renderer {
         let (w, h) = (img.desc.width, img.desc.height);
         let texel = match img.desc.format {
             raw::Format::R16G16B16A16_SFLOAT => 8,
-            raw::Format::R32G32B32A32_SFLOAT => 16,
+            raw::Format::R32G32B32A32_SFLOAT | raw::Format::R32G32B32A32_UINT => 16,
             f => return Err(VkError::Other(format!("cannot read back {name:?} of format {f:?}"))),
         };
         let buf = Buffer::new(
@@ -664,6 +666,12 @@ impl Renderer {
         let bytes = buf.mapped()?;
         let texels = if texel == 8 {
             bytemuck::cast_slice::<u8, u16>(bytes).iter().map(|h| half::f16::from_bits(*h).to_f32()).collect()
+        } else if img.desc.format == raw::Format::R32G32B32A32_UINT {
+            let unorm = |v: u32| v as f32 / 65535.0;
+            bytemuck::cast_slice::<u8, [u32; 4]>(bytes)
+                .iter()
+                .flat_map(|g| [unorm(g[0] & 0xffff), unorm(g[0] >> 16), g[1] as f32, f32::from_bits(g[2])])
+                .collect()
         } else {
             bytemuck::cast_slice::<u8, f32>(bytes).to_vec()
         };

@@ -18,18 +18,23 @@ use crate::scene::{Light, LightKind, Scene};
 use crate::vk::{raw, Bind, Context, Descriptor, Frame, Image, ImageDesc, Sampler, Stages, Usage, VkError, VkResult};
 use passes::{CaptureIo, CapturePass, LightViewPipelines, MipPass};
 
-pub use passes::{FLUX_FORMAT, MIP_FORMAT, NORMAL_FORMAT, POSITION_FORMAT, TSM_LEVELS, UV_FORMAT};
+pub use passes::{FLUX_FORMAT, GEOMETRY_FORMAT, MIP_FORMAT, NORMAL_FORMAT, POSITION_FORMAT, TSM_LEVELS, UV_FORMAT};
 
 /// The maps of one light.
 pub struct LightView {
     pub light_index: usize,
     pub size: u32,
     /// World position (mm) and distance to the light; `None` for maps of the geometry only
-    /// (`Contents::Geometry`, whose uv_object carries the distance).
+    /// (`Contents::Geometry`, whose geometry image carries the distance).
     pub position: Option<Image>,
-    /// Map coordinate (u, 1 - v), object index + 1 (0: no surface), distance to the light.
-    pub uv_object: Image,
-    pub normal: Image,
+    /// Map coordinate (u, 1 - v), object index + 1 (0: no surface), distance to the light;
+    /// `None` for maps of the geometry only (`geometry` packs it).
+    pub uv_object: Option<Image>,
+    /// Light-facing geometric normal, its cosine; `None` for maps of the geometry only.
+    pub normal: Option<Image>,
+    /// The geometry-only maps' one image (`GEOMETRY_FORMAT`: map coordinate, object, distance
+    /// and normal packed as glsl/common/tsm.glsl describes); `None` for the others.
+    pub geometry: Option<Image>,
     /// rgb: entering flux (irradiance x texel area), a: area (mm^2); `None` for maps of the
     /// geometry only (`Contents::Geometry`).
     pub flux: Option<Image>,
@@ -45,7 +50,8 @@ pub struct LightView {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Contents {
     /// UV, object and distance, normal: what texture-space diffusion's translucency term reads.
-    /// The capture shades nothing, which halves its cost, and writes no position.
+    /// The capture shades nothing, which halves its cost, writes no position, and packs the
+    /// rest in one image (`LightView::geometry`).
     Geometry,
     /// Also the entering flux (splatting's samples).
     Flux,
@@ -58,7 +64,7 @@ pub struct LightViewMaps {
     pub views: Vec<LightView>,
     /// Draw indices of the subsurface objects.
     pub objects: Vec<usize>,
-    /// 1x1 image bound in the slots of lights without maps.
+    /// 1x1 image bound in the slots of lights without maps (of the maps' numeric type).
     dummy: Image,
     pipelines: Arc<LightViewPipelines>,
     /// Bounding sphere of `objects` (centre, radius in mm), which the maps are fitted to.
@@ -97,11 +103,17 @@ impl LightViewMaps {
             let size = resolution.unwrap_or(l.shadow_map_size.min(2048));
             views.push(LightView::new(ctx, i, size, contents, m)?);
         }
+        // Of the maps' numeric type: the geometry-only maps' is unsigned (zero: no surface).
+        let (format, zeros): (_, &[u8]) = if contents == Contents::Geometry {
+            (GEOMETRY_FORMAT, &[0; 16])
+        } else {
+            (raw::Format::R16G16B16A16_SFLOAT, &[0; 8])
+        };
         let dummy = super::gpu_scene::upload_image(
             ctx,
             upload,
-            ImageDesc::new_2d(1, 1, raw::Format::R16G16B16A16_SFLOAT, raw::ImageUsageFlags::SAMPLED),
-            &[0u8; 8],
+            ImageDesc::new_2d(1, 1, format, raw::ImageUsageFlags::SAMPLED),
+            zeros,
             "lightview.dummy",
         )?;
         Ok(LightViewMaps { views, objects, dummy, pipelines, bounds: (c, r), jitter: glam::Vec2::ZERO })
@@ -204,8 +216,15 @@ impl LightViewMaps {
             if let Some(p) = &l.position {
                 v.push((format!("tsm[{i}].position"), p));
             }
-            v.push((format!("tsm[{i}].uv_object"), &l.uv_object));
-            v.push((format!("tsm[{i}].normal"), &l.normal));
+            if let Some(u) = &l.uv_object {
+                v.push((format!("tsm[{i}].uv_object"), u));
+            }
+            if let Some(n) = &l.normal {
+                v.push((format!("tsm[{i}].normal"), n));
+            }
+            if let Some(g) = &l.geometry {
+                v.push((format!("tsm[{i}].geometry"), g));
+            }
             if let Some(f) = &l.flux {
                 v.push((format!("tsm[{i}].flux"), f));
             }
@@ -221,10 +240,27 @@ impl LightView {
         self.position.as_ref().expect("light-view maps made with Contents::Flux or FluxHierarchy")
     }
 
-    /// The capture's colour targets in attachment order (position and flux where the maps have
-    /// them), as `LightViewPipelines::new`'s formats and capture.frag's outputs.
+    /// The capture's colour targets in attachment order (what the maps have of position, UV and
+    /// object, normal, geometry and flux), as `LightViewPipelines::new`'s formats and
+    /// capture.frag's outputs.
     pub(crate) fn colour_targets(&self) -> Vec<&Image> {
-        self.position.iter().chain([&self.uv_object, &self.normal]).chain(&self.flux).collect()
+        [&self.position, &self.uv_object, &self.normal, &self.geometry, &self.flux].into_iter().flatten().collect()
+    }
+
+    /// The UV and object map, which every technique but texture-space diffusion's translucency
+    /// asks for.
+    pub fn uv_object(&self) -> &Image {
+        self.uv_object.as_ref().expect("light-view maps made with Contents::Flux or FluxHierarchy")
+    }
+
+    /// The normal map, which every technique but texture-space diffusion's translucency asks for.
+    pub fn normal(&self) -> &Image {
+        self.normal.as_ref().expect("light-view maps made with Contents::Flux or FluxHierarchy")
+    }
+
+    /// The packed geometry, which only texture-space diffusion's translucency asks for.
+    pub fn geometry(&self) -> &Image {
+        self.geometry.as_ref().expect("light-view maps made with Contents::Geometry")
     }
 
     /// The flux map, which every technique but texture-space diffusion's translucency asks for.
@@ -264,13 +300,16 @@ impl LightView {
         let img = |format, what: &str| {
             Image::new(ctx, ImageDesc::new_2d(size, size, format, color), &format!("tsm[{light_index}].{what}"))
         };
+        let geometry_only = contents == Contents::Geometry;
+        let unless_geometry = |format, what: &str| if geometry_only { Ok(None) } else { img(format, what).map(Some) };
         Ok(LightView {
             light_index,
             size,
-            position: if contents == Contents::Geometry { None } else { Some(img(POSITION_FORMAT, "position")?) },
-            uv_object: img(UV_FORMAT, "uv_object")?,
-            normal: img(NORMAL_FORMAT, "normal")?,
-            flux: if contents == Contents::Geometry { None } else { Some(img(FLUX_FORMAT, "flux")?) },
+            position: unless_geometry(POSITION_FORMAT, "position")?,
+            uv_object: unless_geometry(UV_FORMAT, "uv_object")?,
+            normal: unless_geometry(NORMAL_FORMAT, "normal")?,
+            geometry: if geometry_only { Some(img(GEOMETRY_FORMAT, "geometry")?) } else { None },
+            flux: unless_geometry(FLUX_FORMAT, "flux")?,
             depth: Image::new(
                 ctx,
                 ImageDesc::new_2d(size, size, passes::DEPTH_FORMAT, U::DEPTH_STENCIL_ATTACHMENT),

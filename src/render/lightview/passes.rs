@@ -2,9 +2,9 @@
 //!
 //! - `tsm[i]` (capture): the subsurface objects rendered from light i.
 //!   Reads: frame uniforms, shadow maps (opaque occluders), material textures.
-//!   Writes: position + distance (RGBA32F; not for the geometry only), UV + object + distance
-//!   (RGBA32F), normal (RGBA16F), entering flux (RGBA16F; not for the geometry only) and a
-//!   depth buffer, all at the map's size.
+//!   Writes: position + distance (RGBA32F), UV + object + distance (RGBA32F), normal (RGBA16F)
+//!   and entering flux (RGBA16F), or for the geometry only all but position and flux packed in
+//!   one RGBA32UI; and a depth buffer, all at the map's size.
 //! - `tsm.mip[i].l` (compute): level l of light i's hierarchy from level l - 1, summing flux and
 //!   area and averaging positions by area.
 //!   Reads: the capture's flux and position (SampledCompute). Writes: the level's region of the
@@ -25,6 +25,8 @@ pub const POSITION_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 pub const UV_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 pub const NORMAL_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
 pub const FLUX_FORMAT: raw::Format = raw::Format::R16G16B16A16_SFLOAT;
+/// The geometry-only maps' packed texel (glsl/common/tsm.glsl).
+pub const GEOMETRY_FORMAT: raw::Format = raw::Format::R32G32B32A32_UINT;
 pub(crate) const DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
 
 /// Levels of the hierarchy the gather reads (level 0 = the map itself); must match TSM_LEVELS
@@ -45,12 +47,9 @@ impl LightViewPipelines {
             // Position, normal and UV: the geometry-only capture reads no tangent.
             attrs.retain(|a| a.location <= 2);
         }
-        // As capture.frag's outputs: the geometry-only capture writes no position.
-        let color_formats = if flux {
-            vec![POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT, FLUX_FORMAT]
-        } else {
-            vec![UV_FORMAT, NORMAL_FORMAT]
-        };
+        // As capture.frag's outputs: the geometry-only capture writes one packed target.
+        let color_formats =
+            if flux { vec![POSITION_FORMAT, UV_FORMAT, NORMAL_FORMAT, FLUX_FORMAT] } else { vec![GEOMETRY_FORMAT] };
         let capture = Pipeline::graphics(
             ctx,
             &GraphicsDesc {

@@ -153,7 +153,7 @@ impl Pass for LeavesPass<'_> {
     }
     fn accesses<'a>(&'a self, _: &&'a Sampler) -> Vec<Access<'a>> {
         let v = self.view;
-        let mut a: Vec<Access> = [v.position(), &v.uv_object, &v.normal, v.flux()]
+        let mut a: Vec<Access> = [v.position(), v.uv_object(), v.normal(), v.flux()]
             .iter()
             .map(|i| Access::read(*i, Usage::SAMPLED_COMPUTE))
             .collect();
@@ -168,8 +168,8 @@ impl Pass for LeavesPass<'_> {
             p,
             &[
                 Bind::new("tsm_position", Descriptor::Sampled(v.position(), sampler)),
-                Bind::new("tsm_uv_object", Descriptor::Sampled(&v.uv_object, sampler)),
-                Bind::new("tsm_normal", Descriptor::Sampled(&v.normal, sampler)),
+                Bind::new("tsm_uv_object", Descriptor::Sampled(v.uv_object(), sampler)),
+                Bind::new("tsm_normal", Descriptor::Sampled(v.normal(), sampler)),
                 Bind::new("tsm_flux", Descriptor::Sampled(v.flux(), sampler)),
                 Bind::new("Nodes", Descriptor::Storage(self.nodes)),
             ],

@@ -332,22 +332,21 @@ impl SubsurfaceTechnique for TsdTechnique {
                     v.push(Access::read(&m.sss.uniforms, Usage::Uniform(Stages::FRAGMENT)));
                 }
                 if let Some(t) = &self.translucency {
-                    v.extend(t.fragment_reads(&[&|l| Some(&l.uv_object), &|l| Some(&l.normal)]));
+                    v.extend(t.fragment_reads(&[&|l| l.geometry.as_ref()]));
                 }
             }
             Objects::Optimised(o) => {
                 for m in &o.maps {
                     v.push(Access::read(&m.current().exitance, Usage::SAMPLED_FRAGMENT));
                     v.push(Access::read(&m.sss.uniforms, Usage::Uniform(Stages::FRAGMENT)));
-                    if !self.per_pixel_translucency {
-                        v.push(Access::read(&m.current().shadow, Usage::SAMPLED_FRAGMENT));
-                    } else {
+                    v.push(Access::read(&m.current().shadow, Usage::SAMPLED_FRAGMENT));
+                    if self.per_pixel_translucency {
                         v.extend(m.translucency_levels().into_iter().map(|l| Access::read(l, Usage::SAMPLED_FRAGMENT)));
                         v.push(Access::read(&m.stretch_dilated, Usage::SAMPLED_FRAGMENT));
                     }
                 }
                 if let (true, Some(t)) = (self.per_pixel_translucency, &self.translucency) {
-                    v.extend(t.fragment_reads(&[&|l| Some(&l.uv_object), &|l| Some(&l.normal)]));
+                    v.extend(t.fragment_reads(&[&|l| l.geometry.as_ref()]));
                 }
             }
         }
@@ -366,8 +365,7 @@ impl SubsurfaceTechnique for TsdTechnique {
                 let m = maps.iter().find(|m| m.sss.object == object)?;
                 let mut binds = tsd_binds(m, &samplers.linear, &samplers.nearest);
                 if let Some(t) = &self.translucency {
-                    binds.push(t.bind("tsm_uv_object", &samplers.nearest, |l| Some(&l.uv_object)));
-                    binds.push(t.bind("tsm_normal", &samplers.nearest, |l| Some(&l.normal)));
+                    binds.push(t.bind("tsm_geometry", &samplers.nearest, |l| l.geometry.as_ref()));
                 }
                 Some(SurfaceDraw { pipeline: &self.surface, binds, push: m.push(mat, model) })
             }
@@ -376,10 +374,8 @@ impl SubsurfaceTechnique for TsdTechnique {
                 let mut binds = vec![
                     Bind::new("tsd_exitance", Descriptor::Sampled(&m.current().exitance, &samplers.linear)),
                     Bind::new("TsdBlock", Descriptor::Uniform(&m.sss.uniforms)),
+                    Bind::new("tsd_shadow", Descriptor::Sampled(&m.current().shadow, &samplers.linear)),
                 ];
-                if !self.per_pixel_translucency {
-                    binds.push(Bind::new("tsd_shadow", Descriptor::Sampled(&m.current().shadow, &samplers.linear)));
-                }
                 if let (true, Some(t)) = (self.per_pixel_translucency, &self.translucency) {
                     let mut levels: Vec<(&Image, &Sampler)> =
                         m.translucency_levels().into_iter().map(|l| (l, &samplers.linear)).collect();
@@ -388,8 +384,7 @@ impl SubsurfaceTechnique for TsdTechnique {
                     }
                     binds.push(Bind::new("levels", Descriptor::SampledArray(levels)));
                     binds.push(Bind::new("stretch_map", Descriptor::Sampled(&m.stretch_dilated, &samplers.linear)));
-                    binds.push(t.bind("tsm_uv_object", &samplers.nearest, |l| Some(&l.uv_object)));
-                    binds.push(t.bind("tsm_normal", &samplers.nearest, |l| Some(&l.normal)));
+                    binds.push(t.bind("tsm_geometry", &samplers.nearest, |l| l.geometry.as_ref()));
                 }
                 Some(SurfaceDraw { pipeline: &self.surface, binds, push: m.push(mat, model) })
             }

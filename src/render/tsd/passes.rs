@@ -490,13 +490,7 @@ impl Pass for IrradiancePass<'_> {
         v.push(Access::modify(io.shadow, Usage::STORAGE_WRITE_COMPUTE));
         if let Some((back, t)) = io.back {
             v.push(Access::modify(back, Usage::STORAGE_WRITE_COMPUTE));
-            for pick in [&|l: &'a crate::render::lightview::LightView| Some(&l.uv_object), &|l| Some(&l.normal)]
-                as [&dyn Fn(&'a crate::render::lightview::LightView) -> Option<&'a Image>; 2]
-            {
-                for i in t.slots(pick) {
-                    v.push(Access::read(i, Usage::SAMPLED_COMPUTE));
-                }
-            }
+            v.extend(t.slots(|l| l.geometry.as_ref()).into_iter().map(|i| Access::read(i, Usage::SAMPLED_COMPUTE)));
         }
         v.extend(io.list.accesses());
         v
@@ -516,8 +510,7 @@ impl Pass for IrradiancePass<'_> {
             Bind::new("Tiles", Descriptor::Storage(io.list.tiles)),
         ]);
         if let Some((back, t)) = io.back {
-            binds.push(t.bind("tsm_uv_object", nearest, |l| Some(&l.uv_object)));
-            binds.push(t.bind("tsm_normal", nearest, |l| Some(&l.normal)));
+            binds.push(t.bind("tsm_geometry", nearest, |l| l.geometry.as_ref()));
             binds.push(Bind::new("back_dst", Descriptor::StorageImage(back)));
         }
         let mut push = io.push;

@@ -448,7 +448,7 @@ impl Pass for CullPass<'_> {
                     // (Made with translucency; without it, the record fails.)
                     v.extend(io.targets.world.iter().map(|w| Access::read(w, Usage::SAMPLED_COMPUTE)));
                     v.extend(
-                        t.slots(|l| Some(&l.uv_object)).into_iter().map(|i| Access::read(i, Usage::SAMPLED_COMPUTE)),
+                        t.slots(|l| l.geometry.as_ref()).into_iter().map(|i| Access::read(i, Usage::SAMPLED_COMPUTE)),
                     );
                 }
                 v
@@ -507,7 +507,7 @@ impl Pass for CullPass<'_> {
                             VkError::Other("back-point culling without the world position target".into())
                         })?;
                         binds.push(Bind::new("gbuffer_world", Descriptor::Sampled(world, nearest)));
-                        binds.push(t.bind("tsm_uv_object", nearest, |l| Some(&l.uv_object)));
+                        binds.push(t.bind("tsm_geometry", nearest, |l| l.geometry.as_ref()));
                         // One invocation per 2x2 block of pre-pass pixels.
                         (back, (e.width.div_ceil(16), e.height.div_ceil(16)))
                     }
