@@ -177,6 +177,61 @@ fn occluder_removes_transmitted_light() {
     }
 }
 
+/// The translucency term reads the back faces' normals from the light-view map (packed, with
+/// the map coordinate and distance, in one texel: glsl/common/tsm.glsl). The wedge's back face
+/// has the normal (0, -1, 0), which a decode that swaps or drops components leaves alone, so the
+/// whole scene (wedge, light and camera) turned about a skew axis must transmit as the upright
+/// one. Tolerance 2 % relative RMSE away from the silhouette: the turned light-view and shadow
+/// maps lay their texels differently over the wedge (measured: 0.22 %); a decode returning the
+/// normal's components in z, y, x order gives 25 %, an encode with the octahedral coordinates
+/// swapped 206x.
+#[test]
+fn a_turned_wedge_transmits_as_the_upright_one() {
+    let upright = wedge_scene(false);
+    let turn = Mat4::from_axis_angle(Vec3::new(1.0, 2.0, 3.0).normalize(), 0.7);
+    let mut turned = upright.clone();
+    for o in &mut turned.objects {
+        o.transform = turn * o.transform;
+    }
+    let c = &mut turned.camera;
+    (c.position, c.target, c.up) =
+        (turn.transform_point3(c.position), turn.transform_point3(c.target), turn.transform_vector3(c.up));
+    turned.lights[0].kind = LightKind::Directional { direction: turn.transform_vector3(Vec3::Y) };
+    let options = |s: &Scene| {
+        let mut o = RenderOptions::for_scene(s);
+        o.technique = Technique::TsdTsm;
+        o.ambient = Vec3::ZERO;
+        o
+    };
+    let a = common::render_validated(&upright, options(&upright));
+    let b = common::render_validated(&turned, options(&turned));
+    // Over the pixels both images cover with their four neighbours: a silhouette pixel's
+    // coverage can flip between two renders of the same view transformed in float.
+    let (w, h) = (a.width as usize, a.height as usize);
+    let covered = |img: &RenderedImage, x: usize, y: usize| img.hdr_rgba32f[(y * w + x) * 4 + 3] >= 0.999;
+    let (mut se, mut sum, mut n) = (0.0f64, 0.0f64, 0usize);
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let inside = |img| {
+                [(0, 0), (1, 0), (0, 1), (2, 1), (1, 2)].iter().all(|(dx, dy)| covered(img, x + dx - 1, y + dy - 1))
+            };
+            if !(inside(&a) && inside(&b)) {
+                continue;
+            }
+            for c in 0..3 {
+                let (pa, pb) = (a.hdr_rgba32f[(y * w + x) * 4 + c] as f64, b.hdr_rgba32f[(y * w + x) * 4 + c] as f64);
+                se += (pa - pb) * (pa - pb);
+                sum += pa;
+            }
+            n += 3;
+        }
+    }
+    assert!(n > 10_000 && sum > 0.0, "the wedge is not in view or transmits nothing ({n} values)");
+    let e = (se / n as f64).sqrt() / (sum / n as f64);
+    eprintln!("turned against upright: relative RMSE {e:.4} over {} pixels", n / 3);
+    assert!(e < 0.02, "the turned wedge transmits differently: relative RMSE {e:.4}");
+}
+
 /// The stand-alone TSM (no UVs) is an independent estimate: it integrates the material's
 /// profile over the light-facing surface at 3D distance, so through the wedge it must give
 /// E/pi sum_i w_i exp(-d^2 / 2 v_i) (the profile of a semi-infinite medium evaluated across the
