@@ -98,8 +98,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "T")]
     pub cluster_threshold: Option<f32>,
     /// Light-view (translucent shadow) map size for tsd+tsm, tsm and the splat techniques
-    /// (default: each light's shadow-map size, at most 2048, and 512 for splatting; optimised
-    /// tsd+tsm: from the texture-space maps' texel size).
+    /// (default: each light's shadow-map size, at most 2048, and 512 for splatting).
     #[arg(long, value_name = "N")]
     pub light_view_resolution: Option<u32>,
     /// Texture-space map resolution: `auto` (the optimised path chooses it per frame from the
