@@ -115,6 +115,11 @@ impl App {
 
     /// Acquires an image, builds the user interface and submits one frame. Returns at once.
     pub(super) fn start_frame(&mut self) -> Result<()> {
+        // `--frames N`: no frame after the Nth (with two in flight, a frame started before the
+        // Nth was presented would be presented and counted too).
+        if self.settings.frames.is_some_and(|n| self.frames.started >= n) {
+            return Ok(());
+        }
         let size = self.render_size();
         let (Some(gfx), Some(s)) = (self.gfx.as_mut(), self.session.as_mut()) else { return Ok(()) };
         let color_size = gfx.color.as_ref().map(|c| (c.desc.width, c.desc.height));
