@@ -189,7 +189,15 @@ vec3 transmitted_exitance(vec3 world, vec3 n_front, vec2 t_front, float mm_per_t
             break;
         }
         float v = tsd.weights[i].a;
-        vec3 through = tsd.transmit[i].rgb * exp(-best_d * best_d / (2.0 * v));
+        float across = exp(-best_d * best_d / (2.0 * v));
+        // A level whose Gaussian has fallen under 1e-4 of its peak across the part adds under
+        // 1e-4 of its weight times its level (the narrow levels through all but the thinnest
+        // parts): its fetch is skipped, which pays where a SIMD group of pixels agrees
+        // (lavapipe runs a branch for the whole group).
+        if (across < 1e-4) {
+            continue;
+        }
+        vec3 through = tsd.transmit[i].rgb * across;
         vec3 along = tsd.weights[i].rgb * blur_beyond(uv_mm, sqrt(v));
         result += max(through - along, vec3(0.0)) * texture(levels[i], best_uv).rgb;
     }
