@@ -155,6 +155,68 @@ shadow_map_size = 256
     assert!(warnings.iter().all(|w| w.contains("unseen.toml") && !w.contains("\"seen\"")), "{stderr}");
 }
 
+/// Texture-space diffusion's maps hold the unit square of UV space only: an object whose UVs
+/// reach outside it (tiled or offset UVs) renders without its scattered light there, so it gets
+/// one warning line naming the file and the object; UVs inside [0, 1] and techniques that read
+/// no UVs get none.
+#[test]
+fn uvs_outside_the_unit_square_are_named_for_texture_space_diffusion() {
+    let dir = out_dir().join("uv-range");
+    std::fs::create_dir_all(&dir).unwrap();
+    let quad = |name: &str, t: f32| {
+        let obj = format!(
+            "v 0 0 0\nv 40 0 0\nv 40 0 -40\nv 0 0 -40\nvt 0 0\nvt {t} 0\nvt {t} {t}\nvt 0 {t}\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n"
+        );
+        std::fs::write(dir.join(format!("{name}.obj")), obj).unwrap();
+    };
+    quad("tiled", 2.0);
+    quad("unit", 1.0);
+    let scene = dir.join("uv-range.toml");
+    std::fs::write(
+        &scene,
+        r#"[camera]
+position = [20.0, 80.0, 20.0]
+target = [20.0, 0.0, -20.0]
+fov_y = 60.0
+[output]
+width = 48
+height = 32
+[[material]]
+name = "m"
+preset = "marble"
+gaussians = { fit = "better-dipole", count = 4 }
+[[object]]
+name = "tiled"
+mesh = "tiled.obj"
+material = "m"
+[[object]]
+name = "unit"
+mesh = "unit.obj"
+material = "m"
+translate = [0.0, 0.0, 1.0]
+[[light]]
+type = "directional"
+direction = [0.0, -1.0, 0.0]
+intensity = 3.0
+shadow_map_size = 256
+"#,
+    )
+    .unwrap();
+    for (technique, expected) in [("tsd", 1), ("baseline", 0)] {
+        let mut cmd = lucent();
+        cmd.arg("render").arg(&scene).args(["--technique", technique, "-o"]).arg(dir.join(format!("{technique}.png")));
+        let o = run_bounded(cmd, Duration::from_secs(120));
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{stderr}");
+        let warnings: Vec<&str> = stderr.lines().filter(|l| l.starts_with("warning: ")).collect();
+        assert_eq!(warnings.len(), expected, "{technique}: {stderr}");
+        if let Some(w) = warnings.first() {
+            assert!(w.contains("uv-range.toml") && w.contains("\"tiled\"") && w.contains("outside [0, 1]"), "{w}");
+            assert!(w.contains("100 %") && w.contains("tools/unwrap.py"), "{w}");
+        }
+    }
+}
+
 /// With no Vulkan driver (the loader pointed at an empty ICD list), one line says what is
 /// missing and how to install lavapipe on Debian.
 #[test]

@@ -38,6 +38,28 @@ pub fn warn_framing(scene: &Scene, width: u32, height: u32) -> usize {
     warnings.len()
 }
 
+/// With a technique that needs UVs (texture-space diffusion), prints one warning line per
+/// subsurface object whose UVs reach outside [0, 1]: its maps cover the unit square only, so
+/// that surface would get no scattered light and no error would say why. Returns how many.
+pub fn warn_uvs(scene: &Scene, technique: Technique) -> usize {
+    if !technique.needs_uvs() {
+        return 0;
+    }
+    let file = scene.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "<built-in scene>".into());
+    let mut n = 0;
+    for o in scene.objects.iter().filter(|o| scene.materials[o.material].sog.is_some()) {
+        if let Some(f) = o.mesh.uv_area_outside_unit_square().filter(|f| *f > 0.0) {
+            eprintln!(
+                "warning: {file}: object {:?}: {:.0} % of its UV area is in triangles that reach outside [0, 1], where texture-space diffusion's maps hold nothing (that surface renders without its scattered light); make a UV atlas with `.venv/bin/python tools/unwrap.py IN.obj OUT.obj --scale MM_PER_UNIT`",
+                o.name,
+                (f * 100.0).max(1.0)
+            );
+            n += 1;
+        }
+    }
+    n
+}
+
 /// Estimates the GPU memory of rendering `scene` with `options` and refuses it (before anything
 /// is allocated) when it exceeds the device's budget.
 pub fn check_memory(ctx: &Context, scene: &Scene, options: &RenderOptions) -> Result<MemoryEstimate> {

@@ -5,7 +5,7 @@ use std::time::Instant;
 use anyhow::{bail, Context as _, Result};
 
 use super::cli::RenderArgs;
-use super::common::{check_memory, check_validation, load_scene, open_device, warn_framing};
+use super::common::{check_memory, check_validation, load_scene, open_device, warn_framing, warn_uvs};
 use crate::render::memory::format_bytes;
 use crate::render::{output, RenderOptions, RenderedImage, Renderer};
 use crate::scene::Scene;
@@ -64,6 +64,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         bail!("--exposure must be a positive number, got {}", args.exposure);
     }
     warn_framing(&scene, options.width, options.height);
+    warn_uvs(&scene, options.technique);
     let ctx = open_device(&args.device)?;
     let log = ctx.validation_log();
     let t_load = t0.elapsed();

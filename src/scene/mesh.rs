@@ -203,6 +203,23 @@ impl Mesh {
         Ok(())
     }
 
+    /// The share of the UV area (0 to 1) in triangles that reach outside the unit square, where
+    /// texture-space maps hold nothing (tiled or offset UVs; 1e-3 of slack for rounding). `None`
+    /// without UVs or UV area.
+    pub fn uv_area_outside_unit_square(&self) -> Option<f32> {
+        let uvs = self.uvs.as_ref()?;
+        let (mut total, mut outside) = (0.0f64, 0.0f64);
+        for tri in self.indices.chunks_exact(3) {
+            let [a, b, c] = [0, 1, 2].map(|k| Vec2::from(uvs[tri[k] as usize]));
+            let area = f64::from(((b - a).perp_dot(c - a) * 0.5).abs());
+            total += area;
+            if [a, b, c].iter().any(|t| t.min_element() < -1e-3 || t.max_element() > 1.0 + 1e-3) {
+                outside += area;
+            }
+        }
+        (total > 0.0).then(|| (outside / total) as f32)
+    }
+
     /// Replaces the normals by area-weighted smooth normals (vertices at the same position share).
     pub fn compute_normals(&mut self) {
         self.normals = compute_smooth_normals(&self.positions, &self.indices);
