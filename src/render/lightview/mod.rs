@@ -258,11 +258,6 @@ impl LightView {
         self.normal.as_ref().expect("light-view maps made with Contents::Flux or FluxHierarchy")
     }
 
-    /// The packed geometry, which only texture-space diffusion's translucency asks for.
-    pub fn geometry(&self) -> &Image {
-        self.geometry.as_ref().expect("light-view maps made with Contents::Geometry")
-    }
-
     /// The flux map, which every technique but texture-space diffusion's translucency asks for.
     pub fn flux(&self) -> &Image {
         self.flux.as_ref().expect("light-view maps made with Contents::Flux or FluxHierarchy")
