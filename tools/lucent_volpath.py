@@ -2,7 +2,17 @@
 
 Import this module after ``mitsuba.set_variant(...)``; it registers the plugin ``lucent``
 (``<integrator type="lucent">``, parameters ``max_depth`` (-1 = unlimited), ``rr_depth``,
-``hide_emitters`` and ``proxy_iterations`` (default 1)). ``tools/reference.py`` selects it.
+``hide_emitters``, ``proxy_iterations`` (default 1) and ``reentry`` (default true)).
+``tools/reference.py`` selects it.
+
+``reentry = false`` renders the light that leaves the surface once: a path that has left a
+surface into the outside (reflected off it, or refracted out of a medium) ends where it meets a
+surface again. What that removes is the light no real-time technique carries: interreflection
+(a cheek lit by the nose, an ear by the skull) and light that crosses one part, the air and
+another part (an ear's folds). Delta lights are reached only by next-event estimation, whose
+shadow rays are unchanged, so only those paths are cut. It is not a reference of the scene; the
+difference from a full render measures what the techniques leave out
+(``reference.py --no-reentry``).
 
 Why
 ---
@@ -83,6 +93,7 @@ class LucentVolpath(mi.SamplingIntegrator):
         self.hide_emitters = bool(props.get("hide_emitters", False))
         self.proxy_iterations = int(props.get("proxy_iterations", 1))
         self.use_proxy = bool(props.get("proxy", True))  # False: plain volpath (for validation)
+        self.reentry = bool(props.get("reentry", True))
         self.handle_null_scattering = None
         self.has_delta = None
 
@@ -91,7 +102,7 @@ class LucentVolpath(mi.SamplingIntegrator):
 
     def to_string(self):
         return (f"LucentVolpath[max_depth={self.max_depth}, rr_depth={self.rr_depth}, "
-                f"proxy_iterations={self.proxy_iterations}]")
+                f"proxy_iterations={self.proxy_iterations}, reentry={self.reentry}]")
 
     def _prepare(self, scene):
         if self.handle_null_scattering is None:
@@ -242,6 +253,9 @@ class LucentVolpath(mi.SamplingIntegrator):
         # prev_p, and the ray has not crossed a surface since.
         prev_medium = mi.Bool(False)
         prev_p = mi.Point3f(0.0)
+        # The path has left a surface into the outside (only tracked with reentry = false).
+        left = mi.Bool(False)
+        reentry = self.reentry
 
         channel = mi.UInt32(0)
         if mi.is_rgb:
@@ -306,6 +320,11 @@ class LucentVolpath(mi.SamplingIntegrator):
             active_surface |= escaped_medium
             intersect = active_surface & needs_intersection
             si[intersect] = scene.ray_intersect(ray, intersect)
+            if not reentry:
+                # A surface met again after leaving one: the path ends here.
+                again = active_surface & si.is_valid() & left
+                active_surface &= ~again
+                active &= ~again
 
             count_direct = (active_surface & (depth == 0)) | specular_chain
             emitter = si.emitter(scene)
@@ -418,6 +437,8 @@ class LucentVolpath(mi.SamplingIntegrator):
             specular_chain &= ~(active_surface & mi.has_flag(bs.sampled_type, mi.BSDFFlags.Smooth))
             has_trans = active_surface & si.is_medium_transition()
             medium[has_trans] = si.target_medium(ray.d)
+            if not reentry:
+                left |= active_surface & (medium == None)  # noqa: E711
             active &= active_surface | active_medium
 
         return L, valid_ray, []

@@ -4,6 +4,7 @@
     .venv/bin/python tools/reference.py SCENE.xml -o ref.exr --spp N [--seeds 2]
         [--channels auto|separate|rgb] [--integrator auto|volpath|lucent]
         [--width W --height H] [--chunk-spp C] [--variant auto|llvm_ad_rgb|scalar_rgb] [--quiet]
+        [--no-reentry]
 
 Writes ``ref.exr`` (linear RGB + alpha = the film's coverage, the mean over the seeds) and, with
 two or more seeds, ``ref.noise.exr`` beside it: per pixel and channel the standard error of that
@@ -39,6 +40,11 @@ heuristic weights) and is fast enough. Measured on the 2-core machine (marble sl
 deviation 24 with volpath and 0.91 with lucent (variance ~700x lower at the same spp) for 2.5x
 the CPU time per sample, so ~280x less time for the same noise. Details in tools/README.md. ``auto`` picks ``lucent`` when the scene has a delta light *and* a shape with an
 interior medium behind a ``roughdielectric``; otherwise it keeps the XML's integrator.
+
+``--no-reentry`` (``lucent`` only): paths end where they meet a surface again after leaving
+one, so the image holds no interreflection and no light that crosses the air between two parts
+(tools/lucent_volpath.py). Not a reference of the scene: against a full reference, it measures
+the share of the light that no technique in Lucent carries.
 
 Errors (missing or malformed file, unknown option, scene Mitsuba rejects, mitsuba missing) are
 one line ``reference: error: ...`` with exit status 1.
@@ -88,6 +94,8 @@ def parse_args(argv):
                     f"(default: about {LANES_PER_CHUNK} samples per call)")
     ap.add_argument("--variant", choices=["auto", "llvm_ad_rgb", "scalar_rgb"], default="auto")
     ap.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    ap.add_argument("--no-reentry", action="store_true",
+                    help="end paths that meet a surface again after leaving one (lucent only)")
     a = ap.parse_args(argv)
     for name in ("spp", "seeds", "width", "height", "chunk_spp"):
         v = getattr(a, name)
@@ -217,9 +225,10 @@ class SceneInfo:
 
 
 def build_xml(info: SceneInfo, integrator: str | None, channel: int | None,
-              width: int | None, height: int | None) -> str:
+              width: int | None, height: int | None, reentry: bool = True) -> str:
     """The scene as XML text: integrator replaced (None = keep), media grey for `channel`,
-    film RGBA float32 at the requested size."""
+    film RGBA float32 at the requested size; `reentry` False: the lucent integrator's
+    parameter of that name."""
     root = copy.deepcopy(info.root)
     originals = list(info.root.iter())
     copies = list(root.iter())
@@ -240,6 +249,8 @@ def build_xml(info: SceneInfo, integrator: str | None, channel: int | None,
             root.insert(idx, new)
         else:
             root.insert(0, new)
+        if not reentry:
+            ET.SubElement(new, "boolean", {"name": "reentry", "value": "false"})
     sensor = root.find("sensor")
     if sensor is None:
         raise ToolError(f"{info.path}: no <sensor> in the scene")
@@ -306,6 +317,10 @@ def choose(args, info: SceneInfo, variant: str):
             why = f"{el.get('type') if el is not None else 'path (Mitsuba default)'}; {why}"
     else:
         integ, why = args.integrator, "requested"
+    if args.no_reentry and integ != "lucent":
+        raise ToolError("--no-reentry needs the lucent integrator (the scene or --integrator "
+                        f"chose {integ or 'the XML one'})")
+    if args.integrator != "auto":
         if integ == "lucent" and variant != "llvm_ad_rgb":
             raise ToolError("--integrator lucent needs the llvm_ad_rgb variant (libLLVM not found:"
                             " install libllvm19 and set DRJIT_LIBLLVM_PATH)")
@@ -331,8 +346,9 @@ def render(args, mi, info: SceneInfo, integ, separate: bool, say):
         import lucent_volpath  # noqa: F401  (registers the plugin)
 
     mi.file_resolver().prepend(str(info.path.resolve().parent))
-    jobs = [(k, build_xml(info, integ, k, args.width, args.height)) for k in range(3)] \
-        if separate else [(None, build_xml(info, integ, None, args.width, args.height))]
+    reentry = not args.no_reentry
+    jobs = [(k, build_xml(info, integ, k, args.width, args.height, reentry)) for k in range(3)] \
+        if separate else [(None, build_xml(info, integ, None, args.width, args.height, reentry))]
     progress = tqdm(total=len(jobs) * args.seeds * args.spp, unit="spp", leave=False,
                     disable=args.quiet or not sys.stdout.isatty(), dynamic_ncols=True)
     per_seed = None

@@ -171,6 +171,45 @@ def test_directional_light_irradiance(tmp_path):
     assert np.abs(noise[..., :3]).max() <= 1e-5 * expected.max()
 
 
+
+def test_no_reentry_ends_paths_at_a_second_surface(tmp_path):
+    """``--no-reentry`` (the lucent integrator's ``reentry = false``) keeps the light that leaves
+    a surface once and drops the rest. The floor of the plane scene gets a wall beside it, both
+    lit by a directional light at 45 degrees (the wall at x = -40 mm faces +x, out of the
+    camera's view, and shadows nothing the camera sees). With re-entry the floor also gets the
+    light reflected off the wall: for a floor point s mm from a 100 mm wall of length 200 the
+    wall's form factor is about 0.5 (1 - s / sqrt(s^2 + 100^2)), 0.17-0.48 over the image, so
+    albedo x that is 8-24 % more than the direct light, 15 % on average (per pixel the estimate's
+    noise is about 2 % of the direct light at 2 x 64 spp). Without re-entry every path that
+    leaves the floor and meets the wall ends, and what is left is the direct light alone, which
+    next-event estimation gives exactly (constant radiance: no sampling noise, float32 EXR)."""
+    d = np.array([-1.0, 0.0, -1.0])  # propagation direction
+    irradiance = 0.02
+    cos = -d[2] / np.linalg.norm(d)
+    scene = plane_scene(tmp_path / "scene", f'<emitter type="directional"><vector name="direction" '
+                        f'x="{d[0]}" y="{d[1]}" z="{d[2]}"/><rgb name="irradiance" '
+                        f'value="{irradiance}"/></emitter>')
+    text = scene.read_text().replace("</scene>", """  <shape type="obj"><string name="filename" value="meshes/wall.obj"/>
+    <bsdf type="diffuse"><rgb name="reflectance" value="%s"/></bsdf></shape>
+</scene>""" % ALBEDO)
+    scene.write_text(text)
+    (scene.parent / "meshes" / "wall.obj").write_text(
+        "v -40 -100 0\nv -40 100 0\nv -40 100 100\nv -40 -100 100\nvn 1 0 0\n"
+        "f 1//1 2//1 3//1\nf 1//1 3//1 4//1\n")
+    direct = ALBEDO / math.pi * irradiance * cos
+    common = ("--spp", 64, "--width", RES, "--height", RES, "--integrator", "lucent")
+    once, _, _ = render(scene, tmp_path / "once.exr", *common, "--no-reentry")
+    np.testing.assert_allclose(once[..., :3], direct, rtol=1e-4)
+    full, _, _ = render(scene, tmp_path / "full.exr", *common)
+    gain = full[..., :3].mean() / direct
+    assert 1.08 < gain < 1.25, gain
+    # Nearer the wall (left of the image: camera +x is world -x), more of its light.
+    assert full[:, : RES // 4, :3].mean() > full[:, -RES // 4:, :3].mean()
+    # Only the lucent integrator has the option: one line, exit status 1.
+    proc = run_tool(scene, "-o", tmp_path / "x.exr", "--spp", 1, "--integrator", "volpath",
+                    "--no-reentry")
+    assert proc.returncode == 1 and "--no-reentry needs the lucent integrator" in proc.stderr, proc.stderr
+
 # ------------------------------------------------------------------ semi-infinite slabs (Jensen)
 # Expected exit radiance per unit irradiance at 30 degrees from the normal, light at normal
 # incidence, smooth Fresnel boundary (eta 1.5), isotropic scattering with the reduced coefficients.
