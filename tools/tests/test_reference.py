@@ -324,6 +324,20 @@ def check_slab(img, noise, material, channels):
         assert abs(mean / expected - 1) <= tol, (material, "RGB"[c], mean, expected, tol)
 
 
+def test_no_reentry_leaves_a_convex_block_as_it_is(tmp_path):
+    """Light that leaves a convex body never meets it again, so ``--no-reentry`` must not change
+    a lit block of skin at all: the cut has to leave every path inside the medium, its internal
+    reflections and its exits alone (one that also counted the entry into the medium as leaving
+    took 20-65 % of each pixel away). Both renders draw the same samples (the cut takes no
+    random numbers), so they agree to float precision."""
+    scene = slab_scene(tmp_path, "skin1", "red", 256)
+    args = ("--spp", 16, "--seeds", 1, "--integrator", "lucent")
+    full, _, _ = render(scene, tmp_path / "full.exr", *args)
+    once, _, _ = render(scene, tmp_path / "once.exr", *args, "--no-reentry")
+    assert full[..., :3].min() > 0
+    np.testing.assert_allclose(once[..., :3], full[..., :3], rtol=1e-5)
+
+
 def test_marble_slab_red_channel_matches_random_walk(tmp_path):
     # Marble's albedo is 0.999: thousands of bounces, so roulette is off (rr_depth > max_depth)
     # and max_depth is 4096 (REFERENCE.md). Red only (grey medium) keeps the test to ~16k paths.
