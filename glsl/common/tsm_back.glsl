@@ -28,8 +28,12 @@ bool tsm_back_point(vec3 world, vec3 n_front, uint object, float sigma_max, out 
         vec3 e;
         light_at(i, world, l, e);
         // Only where the front faces away from this light: a lit point's light is local
-        // scattering (already in the blurred levels), and near the terminator m is noise.
-        float away = clamp(-4.0 * dot(n_front, l), 0.0, 1.0);
+        // scattering (already in the blurred levels), and near the terminator m is noise. The
+        // term fades in over n.l from 0 to -0.1, enough to hide that noise (skin-backlit). A
+        // fade down to -0.25 took 5 points of the light through the ear's parts thinner than
+        // 10 mm against a path tracer's (scenes/compare/skin-ear.toml: 0.47 of the reference
+        // now, 0.68 of it without the light that crosses the air between folds).
+        float away = clamp(-10.0 * dot(n_front, l), 0.0, 1.0);
         if (away <= 0.0) {
             continue;
         }
