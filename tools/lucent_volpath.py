@@ -9,9 +9,9 @@ Import this module after ``mitsuba.set_variant(...)``; it registers the plugin `
 surface into the outside (reflected off it, or refracted out of a medium) ends where it meets a
 surface again. What that removes is the light no real-time technique carries: interreflection
 (a cheek lit by the nose, an ear by the skull) and light that crosses one part, the air and
-another part (an ear's folds). Delta lights are reached only by next-event estimation, whose
-shadow rays are unchanged, so only those paths are cut. It is not a reference of the scene; the
-difference from a full render measures what the techniques leave out
+another part (an ear's folds). Shadow rays are unchanged, and a path that meets an emitter's
+surface is not cut there, so direct light keeps both of its strategies. It is not a reference
+of the scene; the difference from a full render measures what the techniques leave out
 (``reference.py --no-reentry``).
 
 Why
@@ -321,8 +321,10 @@ class LucentVolpath(mi.SamplingIntegrator):
             intersect = active_surface & needs_intersection
             si[intersect] = scene.ray_intersect(ray, intersect)
             if not reentry:
-                # A surface met again after leaving one: the path ends here.
-                again = active_surface & si.is_valid() & left
+                # A surface met again after leaving one: the path ends here. An emitter's
+                # surface is not cut: hitting it is how BSDF sampling finds an area light (its
+                # share of the direct light under MIS), and the path is not lit by it again.
+                again = active_surface & si.is_valid() & left & (si.emitter(scene) == None)  # noqa: E711
                 active_surface &= ~again
                 active &= ~again
 

@@ -338,6 +338,23 @@ def test_no_reentry_leaves_a_convex_block_as_it_is(tmp_path):
     np.testing.assert_allclose(once[..., :3], full[..., :3], rtol=1e-5)
 
 
+def test_no_reentry_keeps_the_light_of_an_area_emitter(tmp_path):
+    """Under an area light, BSDF sampling reaches the light by meeting its surface after leaving
+    the floor, and MIS gives those paths their share of the direct light. ``--no-reentry`` must
+    not cut them: with the floor alone under a square light (out of the camera's view), nothing
+    else can be cut, so both renders draw the same samples and agree to float precision. Cutting
+    at the emitter too took up to 8.5 % of a pixel away (a third of them off by over 1e-5)."""
+    light = ('<shape type="rectangle"><transform name="to_world"><scale value="20"/>'
+             '<rotate x="1" angle="180"/><translate x="70" z="40"/></transform>'
+             '<emitter type="area"><rgb name="radiance" value="0.05"/></emitter></shape>')
+    scene = plane_scene(tmp_path / "scene", light)
+    args = ("--spp", 16, "--seeds", 1, "--width", RES, "--height", RES, "--integrator", "lucent")
+    full, _, _ = render(scene, tmp_path / "full.exr", *args)
+    once, _, _ = render(scene, tmp_path / "once.exr", *args, "--no-reentry")
+    assert full[..., :3].min() > 0
+    np.testing.assert_allclose(once[..., :3], full[..., :3], rtol=1e-5)
+
+
 def test_marble_slab_red_channel_matches_random_walk(tmp_path):
     # Marble's albedo is 0.999: thousands of bounces, so roulette is off (rr_depth > max_depth)
     # and max_depth is 4096 (REFERENCE.md). Red only (grey medium) keeps the test to ~16k paths.
