@@ -3,8 +3,10 @@
 //! (`TsdSettings::texture_space_translucency`). Relative RMSE of the linear images per scene;
 //! the issue-13 closing note quotes its output (the optimisation may cost 2 %).
 //!
-//! `cargo run --release --example tsd_paths -- [--size 1280x720] scenes/skin-backlit.toml ...`
-//! (default: each scene's own size).
+//! `cargo run --release --example tsd_paths -- [--size 1280x720] [--map-resolution N]
+//! scenes/skin-backlit.toml ...` (default: each scene's own size; `--map-resolution` fixes the
+//! optimised path's maps at N, to see what a smaller size class costs; the reference path keeps
+//! the object's own `map_resolution`).
 use lucent::app::compare::rel_rmse;
 use lucent::render::{RenderOptions, Renderer, Technique};
 use lucent::scene::{LoadOptions, Scene};
@@ -52,6 +54,13 @@ fn main() -> anyhow::Result<()> {
         size = Some((w.parse::<u32>()?, h.parse::<u32>()?));
         args.drain(i..i + 2);
     }
+    let mut map_resolution = None;
+    if let Some(i) = args.iter().position(|a| a == "--map-resolution") {
+        let v = args.get(i + 1).ok_or_else(|| anyhow::anyhow!("--map-resolution needs N"))?.clone();
+        map_resolution =
+            Some(v.parse::<u32>().map_err(|_| anyhow::anyhow!("--map-resolution {v}: expected a number"))?);
+        args.drain(i..i + 2);
+    }
     for path in args {
         let opts = LoadOptions { require_uvs: true, ..Default::default() };
         let mut scene = Scene::load(std::path::Path::new(&path), &opts)?;
@@ -63,6 +72,9 @@ fn main() -> anyhow::Result<()> {
             o.technique = technique;
             o.tsd.reference = reference;
             o.tsd.texture_space_translucency = texture_space;
+            if !reference {
+                o.tsd.map_resolution = map_resolution;
+            }
             Ok(Renderer::new(&ctx, &scene, o)?.render()?.hdr_rgba32f)
         };
         let b = run(Technique::Tsd, true, false)?;
