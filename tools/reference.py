@@ -317,13 +317,12 @@ def choose(args, info: SceneInfo, variant: str):
             why = f"{el.get('type') if el is not None else 'path (Mitsuba default)'}; {why}"
     else:
         integ, why = args.integrator, "requested"
-    if args.no_reentry and integ != "lucent":
-        raise ToolError("--no-reentry needs the lucent integrator (the scene or --integrator "
-                        f"chose {integ or 'the XML one'})")
-    if args.integrator != "auto":
         if integ == "lucent" and variant != "llvm_ad_rgb":
             raise ToolError("--integrator lucent needs the llvm_ad_rgb variant (libLLVM not found:"
                             " install libllvm19 and set DRJIT_LIBLLVM_PATH)")
+    if args.no_reentry and integ != "lucent":
+        raise ToolError(f"--no-reentry needs the lucent integrator, not {integ or 'the XML one'}"
+                        f" ({why})")
     if args.channels == "auto":
         chrom = [m.id for m in info.media if m.chromatic]
         separate = bool(chrom)
