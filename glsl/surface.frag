@@ -252,6 +252,9 @@ layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
 layout(location = 3) in vec4 in_tangent;
 
+// Irradiance from light bounced off other surfaces (src/render/bounce.rs; surface.vert BOUNCE).
+layout(location = 4) in vec3 in_bounce;
+
 layout(location = 0) out vec4 out_color;
 
 void main() {
@@ -314,6 +317,26 @@ void main() {
 #else
     color += frame.ambient.rgb * s.albedo;
 #endif
+    // The bounce light enters here as diffuse light (the boundary's diffuse transmission, which
+    // the exit's normalisation is) and leaves with the material's total diffuse reflectance:
+    // it is smooth over the profile's width, so it is not blurred again.
+#if defined(TSD) || defined(TSD_TEXTURE)
+    vec3 bounce_rho = vec3(0.0);
+    for (int i = 0; i < int(tsd.params.x); i++) {
+        bounce_rho += tsd.weights[i].rgb;
+    }
+    bounce_rho *= s.albedo;
+#elif defined(TSM_GATHER) || defined(SPLAT)
+    vec3 bounce_rho = total * s.albedo;
+#else
+    vec3 bounce_rho = s.albedo;
+#endif
+    float c_bounce = clamp(n_dot_v, 0.0, 1.0);
+    // Plus its specular reflection, as if it came evenly from the hemisphere: the boundary
+    // reflects F(n.v) of it towards the viewer.
+    vec3 bounce_reflect = bounce_rho * sss_boundary(c_bounce, c_bounce, s.spec_scale)
+                          + vec3(s.spec_scale * fresnel_dielectric(c_bounce, pc.params.y));
+    color += bounce_reflect * in_bounce / PI;
     for (int i = 0; i < count; i++) {
         vec3 l;
         vec3 e;

@@ -18,6 +18,14 @@ layout(location = 0) out vec3 out_world;
 layout(location = 1) out vec3 out_normal;
 layout(location = 2) out vec2 out_uv;
 layout(location = 3) out vec4 out_tangent;
+#ifdef BOUNCE
+// This draw's range of the frame's bounce buffer: each vertex's irradiance from light bounced
+// off other surfaces (src/render/bounce.rs; zeros without interreflection).
+layout(set = 0, binding = 20, std430) readonly buffer Bounce {
+    vec4 bounce[];
+};
+layout(location = 4) out vec3 out_bounce;
+#endif
 // The surface pass's depth pre-pass runs this shader too, and the shading draws must get the
 // same depths to the bit: no contraction into fused multiply-adds that one compilation might
 // choose and the other not. (`invariant gl_Position` would say it directly, but Debian 12's
@@ -31,6 +39,9 @@ void main() {
     out_normal = nmat * in_normal;
     out_uv = in_uv;
     out_tangent = vec4(mat3(pc.model) * in_tangent.xyz, in_tangent.w);
+#ifdef BOUNCE
+    out_bounce = bounce[gl_VertexIndex].rgb;
+#endif
     precise vec4 clip = frame.view_proj * world;
     gl_Position = clip;
 }

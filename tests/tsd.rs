@@ -57,6 +57,7 @@ fn slab_scene(v_scale: f32, light: LightKind, intensity: f32) -> Scene {
         objects: vec![object],
         lights: vec![Light { kind: light, color: Vec3::ONE, intensity, shadow_map_size: 256, cast_shadows: false }],
         ambient: None,
+        interreflection: false,
         cluster_threshold: None,
     }
 }

@@ -70,6 +70,7 @@ fn back_lit(name: &str, target: Vec3, fov_y_deg: f32, materials: Vec<Material>, 
             cast_shadows: true,
         }],
         ambient: None,
+        interreflection: false,
         cluster_threshold: None,
     }
 }
@@ -295,6 +296,7 @@ fn standalone_tsm_conserves_energy_on_a_lit_plane() {
             cast_shadows: true,
         }],
         ambient: None,
+        interreflection: false,
         cluster_threshold: None,
     };
     let mut o = RenderOptions::for_scene(&scene);

@@ -26,11 +26,22 @@ pub const SWAPCHAIN_WAIT_STAGE: raw::PipelineStageFlags = raw::PipelineStageFlag
 pub struct FrameSlot {
     pub frame: Frame,
     pub uniforms: Buffer,
+    /// Each vertex's bounce irradiance (`render::bounce`, one vec4 per vertex in the layout of
+    /// `GpuScene::bounce_layout`; zeros without interreflection), written by the host each frame.
+    pub bounce: Buffer,
 }
 
 impl FrameSlot {
-    pub fn new(ctx: &Arc<Context>, index: usize) -> VkResult<Self> {
+    /// `bounce_bytes`: the size of the bounce buffer.
+    pub fn new(ctx: &Arc<Context>, index: usize, bounce_bytes: u64) -> VkResult<Self> {
         Ok(FrameSlot {
+            bounce: Buffer::new(
+                ctx,
+                bounce_bytes,
+                raw::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::CpuToGpu,
+                &format!("frame{index}.bounce"),
+            )?,
             frame: Frame::new(ctx, &format!("frame{index}"))?,
             uniforms: Buffer::new(
                 ctx,

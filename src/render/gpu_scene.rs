@@ -68,6 +68,8 @@ pub struct GpuScene {
     pub bounds: (Vec3, f32),
     /// World-space bounding box (min, max) of each draw.
     pub draw_bounds: Vec<(Vec3, Vec3)>,
+    /// Where each draw's vertices lie in the frames' bounce buffers.
+    pub bounce_layout: super::bounce::BounceLayout,
 }
 
 fn vertices_of(mesh: &Mesh) -> Vec<Vertex> {
@@ -221,6 +223,7 @@ impl GpuScene {
             material_sampler,
             bounds,
             draw_bounds,
+            bounce_layout: super::bounce::BounceLayout::of(scene),
         })
     }
 }

@@ -7,6 +7,7 @@
 //! target and reads it back; a window draws into swapchain images with the same function.
 //! See docs/ARCHITECTURE.md.
 
+pub mod bounce;
 pub mod frame;
 pub mod gpu_scene;
 pub mod gpu_types;
@@ -30,6 +31,7 @@ use glam::Vec3;
 
 use crate::scene::{Camera, Light, Scene};
 use crate::vk::{raw, Buffer, Context, Frame, Image, MemoryLocation, VkError, VkResult};
+use bounce::{Interreflection, DEFAULT_BOUNCES, DEFAULT_RAYS};
 use frame::{FrameSlot, FrameTarget, OffscreenTarget, Output, FRAMES_IN_FLIGHT};
 use gpu_scene::GpuScene;
 use gpu_types::FrameUniforms;
@@ -237,6 +239,11 @@ pub struct Renderer {
     camera: Camera,
     options: RenderOptions,
     reuse: ReuseLightWork,
+    /// The transfer of light between surfaces, where the scene asks for it.
+    interreflection: Option<Interreflection>,
+    /// Each vertex's bounce irradiance for the current lights (zeros without interreflection),
+    /// copied into every frame's bounce buffer.
+    bounce: Vec<[f32; 4]>,
     ctx: Arc<Context>,
 }
 
@@ -263,9 +270,21 @@ impl Renderer {
             &mut Setup { ctx, scene, gpu: &gpu, options: &options, upload: &mut upload },
         )?;
         drop(upload);
-        let frames = (0..FRAMES_IN_FLIGHT).map(|i| FrameSlot::new(ctx, i)).collect::<VkResult<Vec<_>>>()?;
+        let bounce_bytes = gpu.bounce_layout.len as u64 * 16;
+        let frames =
+            (0..FRAMES_IN_FLIGHT).map(|i| FrameSlot::new(ctx, i, bounce_bytes)).collect::<VkResult<Vec<_>>>()?;
+        let interreflection = scene.interreflection.then(|| {
+            let _progress = crate::progress::step("tracing the interreflection transfer".to_string());
+            Interreflection::new(scene, options.technique != Technique::Baseline, DEFAULT_RAYS, DEFAULT_BOUNCES)
+        });
+        let bounce = match &interreflection {
+            Some(i) => i.gpu_data(&scene.lights),
+            None => vec![[0.0; 4]; gpu.bounce_layout.len],
+        };
         let mut r = Renderer {
             frames,
+            interreflection,
+            bounce,
             next_slot: 0,
             runner: PassRunner::new(),
             technique,
@@ -301,10 +320,12 @@ impl Renderer {
         let slot = &mut self.frames[0];
         let uniforms = frame_uniforms(&self.camera, &self.options, &self.lighting, t.as_ref());
         slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
+        slot.bounce.write(0, bytemuck::cast_slice(&self.bounce))?;
         let mut rec = slot.frame.record()?;
         let shading = ShadingInputs {
             scene: &self.scene,
             uniforms: &slot.uniforms,
+            bounce: &slot.bounce,
             shadow_maps: self.lighting.shadow_maps(),
             samplers: &self.samplers,
         };
@@ -424,6 +445,7 @@ impl Renderer {
             None => frame_uniforms_baseline(&self.camera, &self.options, &self.lighting),
         };
         self.frames[index].uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
+        self.frames[index].bounce.write(0, bytemuck::cast_slice(&self.bounce))?;
         if target.acquired {
             match &target.output {
                 // SWAPCHAIN_WAIT_STAGE (TRANSFER) is ALL_TRANSFER in synchronization2.
@@ -461,6 +483,7 @@ impl Renderer {
         let shading = ShadingInputs {
             scene: &self.scene,
             uniforms: &slot.uniforms,
+            bounce: &slot.bounce,
             shadow_maps: self.lighting.shadow_maps(),
             samplers: &self.samplers,
         };
@@ -526,6 +549,9 @@ impl Renderer {
         }
         self.lighting.set_lights(lights)?;
         self.reuse.valid = false;
+        if let Some(i) = &self.interreflection {
+            self.bounce = i.gpu_data(lights);
+        }
         if let Some(t) = &mut self.technique {
             t.set_lights(lights);
         }

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use super::gpu_scene::{GpuMaterial, GpuScene};
 use super::gpu_types::MAX_LIGHTS;
 use super::graph::Access;
-use crate::vk::{Bind, Buffer, Context, Descriptor, Image, Sampler, SamplerKind, Stages, Usage, VkResult};
+use crate::vk::{Bind, Buffer, BufferRange, Context, Descriptor, Image, Sampler, SamplerKind, Stages, Usage, VkResult};
 
 /// The binding names of `material_binds`, in its order.
 pub const MATERIAL_BINDINGS: [&str; 6] =
@@ -40,6 +40,8 @@ pub struct ShadingInputs<'a> {
     pub uniforms: &'a Buffer,
     /// One per light slot (a cleared dummy where a light has no shadow map).
     pub shadow_maps: [&'a Image; MAX_LIGHTS],
+    /// This frame's per-vertex bounce irradiance (`surface.vert` BOUNCE reads draw d's range).
+    pub bounce: &'a Buffer,
     pub samplers: &'a Samplers,
 }
 
@@ -66,6 +68,12 @@ impl<'a> ShadingInputs<'a> {
     /// The frame uniforms alone (what `surface.vert` reads).
     pub fn frame_bind(&self) -> Bind<'a> {
         Bind::optional(MATERIAL_BINDINGS[0], Descriptor::Uniform(self.uniforms))
+    }
+
+    /// Draw `d`'s range of the bounce buffer, for the vertex shader of the surface pass.
+    pub fn bounce_bind(&self, d: usize) -> Bind<'a> {
+        let (offset, size) = self.scene.bounce_layout.range(d);
+        Bind::new("Bounce", Descriptor::StorageRange(BufferRange { buffer: self.bounce, offset, size }))
     }
 
     pub fn shadow_bind(&self) -> Bind<'a> {

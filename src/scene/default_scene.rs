@@ -71,6 +71,7 @@ pub(super) fn build() -> Scene {
         objects,
         lights,
         ambient: None,
+        interreflection: false,
         cluster_threshold: None,
     };
     let aspect = scene.aspect();

@@ -12,6 +12,8 @@ pub struct SceneFile {
     pub ambient: Option<[f32; 3]>,
     /// Cluster threshold of hierarchical splatting (the one quality knob).
     pub cluster_threshold: Option<f32>,
+    /// Light bounced between surfaces (render/bounce.rs); default false.
+    pub interreflection: Option<bool>,
     pub camera: CameraFile,
     pub output: Option<OutputFile>,
     #[serde(default, rename = "material")]

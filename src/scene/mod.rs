@@ -9,6 +9,7 @@
 //! name = "optional display name"          # default: file stem
 //! ambient = [0.02, 0.022, 0.028]         # optional uniform ambient radiance (linear RGB); default shown
 //! cluster_threshold = 1.0                # optional: hierarchical splatting's quality knob (0 = every sample)
+//! interreflection = true                 # optional: light bounced between surfaces (two bounces); default false
 //! [camera]
 //! position = [0.0, 40.0, 250.0]
 //! target = [0.0, 20.0, 0.0]
@@ -194,6 +195,8 @@ pub struct Scene {
     pub ambient: Option<Vec3>,
     /// The scene's cluster threshold for hierarchical splatting, if it sets one.
     pub cluster_threshold: Option<f32>,
+    /// Light bounced between surfaces (`render::bounce`), for every technique.
+    pub interreflection: bool,
 }
 
 /// Ambient radiance where a scene sets none (a faint sky, so that shadows are not pitch black).
@@ -408,6 +411,7 @@ impl<'a> Loader<'a> {
         }
         Ok(Scene {
             cluster_threshold: raw.cluster_threshold,
+            interreflection: raw.interreflection.unwrap_or(false),
             name,
             source: Some(self.path.to_path_buf()),
             camera,

@@ -87,6 +87,7 @@ pub fn mesh_scene(mesh: &Path, preset: &str, scale: f32) -> Result<Scene, SceneE
         }],
         lights,
         ambient: None,
+        interreflection: false,
         cluster_threshold: None,
     };
     scene.objects[0].check_extent().map_err(|m| SceneError::invalid(&file, "--scale", m))?;

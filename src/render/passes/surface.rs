@@ -1,7 +1,8 @@
 //! Surface pass from the camera. Baseline: Lambert diffuse + GGX specular, shadow-mapped, no
 //! subsurface scattering. Objects of the active technique are drawn with the technique's
 //! variant of `glsl/surface.frag` and its extra bindings (`SubsurfaceTechnique::surface_draw`);
-//! every other object keeps the baseline shading. A depth pre-pass (`surface.vert` alone) draws
+//! every other object keeps the baseline shading. Every draw's vertex shader also reads its
+//! vertices' bounce irradiance (`render::bounce`; `surface.vert` BOUNCE). A depth pre-pass (`surface.vert` alone) draws
 //! every object first, so the shading draws run their fragment shaders only for the nearest
 //! surface: meshes are drawn two-sided in file order, and the translucency terms are costly.
 //! Reads: frame uniforms, shadow maps (SampledFragment), material textures, what the technique
@@ -31,7 +32,7 @@ fn camera_pipeline_of(ctx: &Arc<Context>, name: &str, frag: Option<&[u8]>) -> Vk
         ctx,
         &GraphicsDesc {
             name,
-            vertex_spv: shaders::SURFACE_VERT,
+            vertex_spv: shaders::SURFACE_BOUNCE_VERT,
             fragment_spv: frag,
             vertex_stride: stride,
             attributes: attrs,
@@ -81,6 +82,7 @@ impl Pass for SurfacePass {
 
     fn accesses<'a>(&'a self, io: &SurfaceIo<'a>) -> Vec<Access<'a>> {
         let mut v = io.shading.accesses(Stages::GRAPHICS);
+        v.push(Access::read(io.shading.bounce, Usage::StorageRead(Stages::VERTEX)));
         if let Some(t) = io.technique {
             v.extend(t.surface_accesses());
         }
@@ -97,8 +99,8 @@ impl Pass for SurfacePass {
         // The vertex shader reads the frame uniforms (bound once) and the model matrix.
         let p = &self.depth_only;
         rec.bind_pipeline(p);
-        rec.push_descriptors(p, &[io.shading.frame_bind()])?;
-        for d in &s.draws {
+        for (di, d) in s.draws.iter().enumerate() {
+            rec.push_descriptors(p, &[io.shading.frame_bind(), io.shading.bounce_bind(di)])?;
             rec.push_constants(p, bytemuck::bytes_of(&s.materials[d.material].push(d.model)))?;
             s.meshes[d.mesh].draw(rec);
         }
@@ -106,6 +108,7 @@ impl Pass for SurfacePass {
             let m = &s.meshes[d.mesh];
             let mat = &s.materials[d.material];
             let mut binds = io.shading.material_binds(mat);
+            binds.push(io.shading.bounce_bind(di));
             let draw = io.technique.and_then(|t| t.surface_draw(di, mat, d.model, io.shading.samplers));
             let (p, push) = match draw {
                 Some(sd) => {

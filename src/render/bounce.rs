@@ -1,0 +1,720 @@
+//! Interreflection: light that leaves one surface and lights another (the cheek lit by the nose,
+//! the skull by the ear, a floor by the wall beside it). No subsurface technique carries it, and
+//! on the path-traced comparisons it is 2-8 % of the light, up to 70 % in the eye corners and
+//! nostrils (`tools/reference.py --no-reentry` measures it).
+//!
+//! As Enlighten does it: a transfer computed once from the geometry, and the light moved
+//! through it on the CPU whenever the lights change.
+//! - **Transfer** (`Interreflection::new`): from every vertex of every object, `rays`
+//!   cosine-distributed rays over its hemisphere (stratified, the same set for vertices at the
+//!   same place, so UV seams do not show); each that meets the front of a surface gives the
+//!   three vertices of the triangle it hit a share of its weight, by barycentric coordinates,
+//!   times the exit shape towards it (the boundary's `1 - s F`, normalised to the exitance).
+//!   A vertex's bounce irradiance is then `E = sum_j W_ij M_j` over the exitance M_j at the
+//!   vertices j (cosine-weighted rays: E = pi mean(L), L = M / pi).
+//! - **Light** (`vertex_irradiance`): each vertex's exitance under the direct light, `M =
+//!   rho (1 - s F(n.l)) E_direct` with shadow rays on the same BVH, rho the total diffuse
+//!   reflectance the active technique gives the material (the sum of the Gaussians' weights,
+//!   or the baseline's colour) times the albedo texture at the vertex; then `bounces` passes of
+//!   the transfer, each bounce's irradiance entering with the boundary's diffuse transmission
+//!   `1 - s F_mean` for the next.
+//! - **Shading**: the surface pass's vertex shader reads each vertex's E (`surface.vert`,
+//!   BOUNCE) and every technique's surface shader adds it as diffuse light that entered the
+//!   surface locally: `rho E shape(n.v) / pi` (`glsl/surface.frag`). The bounce light is smooth
+//!   over the profile's width, so its scattering is not blurred again.
+//!
+//! - The light the boundary reflects (`s F(n.l)`) is a source too, as if diffusely; at the
+//!   receiver the boundary reflects `s F(n.v)` of the bounce light towards the viewer, as if it
+//!   came evenly from the hemisphere.
+//!
+//! Checked against closed forms (`tests/interreflection.rs`: a floor beside a lit wall, by the
+//! wall's form factor, within 2 %) and the path tracer: on two skin balls 6 mm apart the light
+//! that re-enters (`tools/reference.py` with and without `--no-reentry`) is 1.75 / 1.0 / 0.75 %
+//! of the image, and this gives 1.65 / 1.1 / 0.94 %. On the head it gives about half the path
+//! tracer's (skin front-lit 2.0 / 1.3 / 1.0 % against 3.9 / 2.4 / 1.9 %, in every n.v and n.l
+//! bin alike); on back-lit skin green and blue match and red is half, the rest is in the ear.
+//!
+//! What it leaves out: the sources are the direct light's exitance (not the light that crossed
+//! a thin part: the ear's folds), the light varies linearly between vertices (a coarse mesh, a
+//! 12-triangle box, gets coarse bounce light), and the specular terms have no direction.
+
+use std::time::Duration;
+
+use glam::{Mat3, Vec3};
+use glam_bvh::Vec3A;
+use obvhs::bvh2::builder::build_bvh2_from_tris;
+use obvhs::bvh2::Bvh2;
+use obvhs::ray::{Ray, RayHit};
+use obvhs::triangle::Triangle;
+use obvhs::BvhBuildParams;
+use rayon::prelude::*;
+
+use crate::profiles::fresnel;
+use crate::scene::{Light, LightKind, Material, Scene};
+
+/// Rays per vertex for the transfer: the bounce light at a vertex then has about
+/// 1 / sqrt(rays) relative noise where half its hemisphere sees lit surfaces (9 % at 128).
+pub const DEFAULT_RAYS: u32 = 128;
+/// Bounces carried (the second adds about rho times the first's share: 4-8 % more on skin).
+pub const DEFAULT_BOUNCES: u32 = 2;
+
+/// Where each draw's vertices lie in the GPU buffer of per-vertex bounce irradiance (one vec4
+/// per vertex): every draw's range starts at a multiple of 16 vertices (256 bytes, the largest
+/// storage-buffer offset alignment Vulkan allows).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BounceLayout {
+    /// First vec4 of each draw (scene object).
+    pub first: Vec<usize>,
+    /// Vertex count of each draw.
+    pub count: Vec<usize>,
+    /// Length of the buffer in vec4s (at least one).
+    pub len: usize,
+}
+
+const ALIGN_VERTICES: usize = 16;
+
+impl BounceLayout {
+    pub fn of(scene: &Scene) -> BounceLayout {
+        let mut first = Vec::new();
+        let mut count = Vec::new();
+        let mut at = 0usize;
+        for o in &scene.objects {
+            first.push(at);
+            let n = o.mesh.vertex_count();
+            count.push(n);
+            at += n.div_ceil(ALIGN_VERTICES).max(1) * ALIGN_VERTICES;
+        }
+        BounceLayout { first, count, len: at.max(ALIGN_VERTICES) }
+    }
+
+    /// Byte offset and size of draw `d`'s range.
+    pub fn range(&self, d: usize) -> (u64, u64) {
+        let size = self.count[d].div_ceil(ALIGN_VERTICES).max(1) * ALIGN_VERTICES;
+        ((self.first[d] * 16) as u64, (size * 16) as u64)
+    }
+}
+
+/// The boundary a vertex's material gives the light entering and leaving it.
+#[derive(Clone, Copy)]
+struct Boundary {
+    /// Specular strength s (0: none).
+    spec: f32,
+    eta: f32,
+    /// `1 - s F_mean`: the share of diffuse irradiance that enters.
+    diffuse_entry: f32,
+}
+
+impl Boundary {
+    fn of(m: &Material) -> Boundary {
+        let spec = m.specular.clamp(0.0, 1.0);
+        let f_mean = fresnel::external_diffuse(m.eta as f64) as f32;
+        Boundary { spec, eta: m.eta, diffuse_entry: 1.0 - spec * f_mean }
+    }
+
+    /// `1 - s F(c)`.
+    fn entry(&self, c: f32) -> f32 {
+        1.0 - self.spec * fresnel::dielectric(c.clamp(0.0, 1.0) as f64, 1.0, self.eta as f64) as f32
+    }
+}
+
+pub struct Interreflection {
+    layout: BounceLayout,
+    /// Global vertex index of each draw's first vertex (draw-major, no padding).
+    vertex_first: Vec<usize>,
+    pos: Vec<Vec3>,
+    nrm: Vec<Vec3>,
+    /// Exitance per unit of entered irradiance.
+    rho: Vec<Vec3>,
+    boundary: Vec<Boundary>,
+    /// Scattering under the surface of subsurface materials, one row per vertex (compressed
+    /// sparse rows; a vertex outside them has no row entries and keeps its own exitance):
+    /// the exitance at vertex j from the light that entered at vertex k, per channel.
+    scatter_start: Vec<u32>,
+    scatter_cols: Vec<u32>,
+    scatter_weights: Vec<Vec3>,
+    /// The transfer, one row per receiving vertex (compressed sparse rows).
+    row_start: Vec<u32>,
+    cols: Vec<u32>,
+    weights: Vec<f32>,
+    tris: Vec<Triangle>,
+    bvh: Bvh2,
+    /// Ray offset from a surface (mm), against self-intersection.
+    eps: f32,
+    bounces: u32,
+}
+
+fn v3a(v: Vec3) -> Vec3A {
+    Vec3A::new(v.x, v.y, v.z)
+}
+
+fn srgb_to_linear(c: u8) -> f32 {
+    let c = c as f32 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// A 32-bit hash of a position quantised to 1/64 mm, so vertices duplicated along UV seams get
+/// the same rays.
+fn position_hash(p: Vec3) -> u32 {
+    let q = (p * 64.0).round();
+    let mut h: u32 = 0x9e37_79b9;
+    for c in [q.x as i32, q.y as i32, q.z as i32] {
+        h ^= c as u32;
+        h = h.wrapping_mul(0x85eb_ca6b);
+        h ^= h >> 13;
+        h = h.wrapping_mul(0xc2b2_ae35);
+        h ^= h >> 16;
+    }
+    h
+}
+
+/// Two jitters in [0, 1) from a hash and a sample index.
+fn jitter(h: u32, k: u32) -> (f32, f32) {
+    let mut x = h ^ k.wrapping_mul(0x27d4_eb2d);
+    let mut next = || {
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        (x >> 8) as f32 / (1u32 << 24) as f32
+    };
+    (next(), next())
+}
+
+/// An orthonormal basis (t, b) around the unit vector n (Duff et al. 2017).
+fn basis(n: Vec3) -> (Vec3, Vec3) {
+    let s = if n.z >= 0.0 { 1.0 } else { -1.0 };
+    let a = -1.0 / (s + n.z);
+    let b = n.x * n.y * a;
+    (Vec3::new(1.0 + s * n.x * n.x * a, s * b, -s * n.x), Vec3::new(b, s + n.y * n.y * a, -n.y))
+}
+
+/// Barycentric coordinates (of v0, v1, v2) of the point where the ray meets the triangle's plane.
+fn barycentrics(t: &Triangle, origin: Vec3, dir: Vec3, dist: f32) -> [f32; 3] {
+    let p = origin + dir * dist;
+    let (a, b, c) = (Vec3::from(t.v0.to_array()), Vec3::from(t.v1.to_array()), Vec3::from(t.v2.to_array()));
+    let (e0, e1, ep) = (b - a, c - a, p - a);
+    let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
+    let (d20, d21) = (ep.dot(e0), ep.dot(e1));
+    let den = d00 * d11 - d01 * d01;
+    if den.abs() < 1e-30 {
+        return [1.0 / 3.0; 3];
+    }
+    let v = ((d11 * d20 - d01 * d21) / den).clamp(0.0, 1.0);
+    let w = ((d00 * d21 - d01 * d20) / den).clamp(0.0, 1.0 - v);
+    [1.0 - v - w, v, w]
+}
+
+impl Interreflection {
+    /// The transfer of `scene`'s geometry. `subsurface`: whether the active technique scatters
+    /// light under the surface of materials with Gaussians (every technique but the baseline).
+    pub fn new(scene: &Scene, subsurface: bool, rays: u32, bounces: u32) -> Interreflection {
+        let layout = BounceLayout::of(scene);
+        let mut vertex_first = Vec::new();
+        let (mut pos, mut nrm, mut rho, mut boundary) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut tri_vertices: Vec<[u32; 3]> = Vec::new();
+        let mut tris = Vec::new();
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for o in &scene.objects {
+            let first = pos.len();
+            vertex_first.push(first);
+            let m = &scene.materials[o.material];
+            let nmat = Mat3::from_mat4(o.transform).inverse().transpose();
+            let base = reflectance(m, subsurface);
+            let b = Boundary::of(m);
+            for (i, p) in o.mesh.positions.iter().enumerate() {
+                let w = o.transform.transform_point3(Vec3::from(*p));
+                lo = lo.min(w);
+                hi = hi.max(w);
+                pos.push(w);
+                nrm.push((nmat * Vec3::from(o.mesh.normals[i])).normalize_or_zero());
+                let uv = o.mesh.uvs.as_ref().map(|u| u[i]);
+                rho.push(base * texture_at(m, uv));
+                boundary.push(b);
+            }
+            for t in o.mesh.indices.chunks_exact(3) {
+                let g = [t[0] + first as u32, t[1] + first as u32, t[2] + first as u32];
+                tris.push(Triangle {
+                    v0: v3a(pos[g[0] as usize]),
+                    v1: v3a(pos[g[1] as usize]),
+                    v2: v3a(pos[g[2] as usize]),
+                });
+                tri_vertices.push(g);
+            }
+        }
+        let (scatter_start, scatter_cols, scatter_weights) = scattering(scene, subsurface, &vertex_first, &pos);
+        let extent = if lo.x.is_finite() { (hi - lo).max_element() } else { 1.0 };
+        let eps = (extent * 1e-5).max(1e-4);
+        let bvh = build_bvh2_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default());
+        let side = (rays.max(1) as f32).sqrt().ceil() as u32;
+        let n_rays = side * side;
+        let rows: Vec<Vec<(u32, f32)>> = (0..pos.len())
+            .into_par_iter()
+            .map(|i| {
+                let (p, n) = (pos[i], nrm[i]);
+                if n == Vec3::ZERO {
+                    return Vec::new();
+                }
+                let (t, b) = basis(n);
+                let h = position_hash(p);
+                let origin = p + n * eps;
+                let mut row: Vec<(u32, f32)> = Vec::new();
+                for k in 0..n_rays {
+                    let (jx, jy) = jitter(h, k);
+                    let u1 = ((k % side) as f32 + jx) / side as f32;
+                    let u2 = ((k / side) as f32 + jy) / side as f32;
+                    let r = u1.sqrt();
+                    let phi = std::f32::consts::TAU * u2;
+                    let dir = (t * (r * phi.cos()) + b * (r * phi.sin()) + n * (1.0 - u1).max(0.0).sqrt()).normalize();
+                    let ray = Ray::new(v3a(origin), v3a(dir), eps, f32::INFINITY);
+                    let mut hit = RayHit::none();
+                    if !bvh.ray_traverse(ray, &mut hit, |r, id| tris[bvh.primitive_indices[id] as usize].intersect(r)) {
+                        continue;
+                    }
+                    let f = bvh.primitive_indices[hit.primitive_id as usize] as usize;
+                    let g = tri_vertices[f];
+                    let bc = barycentrics(&tris[f], origin, dir, hit.t);
+                    let nh = (nrm[g[0] as usize] * bc[0] + nrm[g[1] as usize] * bc[1] + nrm[g[2] as usize] * bc[2])
+                        .normalize_or_zero();
+                    let c = -nh.dot(dir);
+                    if c <= 0.0 {
+                        continue; // the back of a surface (inside an open mesh): it sends no light here
+                    }
+                    let src = boundary[g[0] as usize];
+                    let shape = src.entry(c) / src.diffuse_entry.max(1e-4);
+                    for (v, w) in g.iter().zip(bc) {
+                        row.push((*v, w * shape / n_rays as f32));
+                    }
+                }
+                row.sort_unstable_by_key(|e| e.0);
+                let mut merged: Vec<(u32, f32)> = Vec::with_capacity(row.len());
+                for (v, w) in row {
+                    match merged.last_mut() {
+                        Some(last) if last.0 == v => last.1 += w,
+                        _ => merged.push((v, w)),
+                    }
+                }
+                merged
+            })
+            .collect();
+        let mut row_start = Vec::with_capacity(rows.len() + 1);
+        let (mut cols, mut weights) = (Vec::new(), Vec::new());
+        row_start.push(0u32);
+        for r in rows {
+            for (c, w) in r {
+                cols.push(c);
+                weights.push(w);
+            }
+            row_start.push(cols.len() as u32);
+        }
+        Interreflection {
+            layout,
+            vertex_first,
+            pos,
+            nrm,
+            rho,
+            boundary,
+            scatter_start,
+            scatter_cols,
+            scatter_weights,
+            row_start,
+            cols,
+            weights,
+            tris,
+            bvh,
+            eps,
+            bounces,
+        }
+    }
+
+    pub fn layout(&self) -> &BounceLayout {
+        &self.layout
+    }
+
+    fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+        let ray = Ray::new(v3a(origin), v3a(dir), self.eps, t_max);
+        let mut hit = RayHit::none();
+        self.bvh.ray_traverse(ray, &mut hit, |r, id| self.tris[self.bvh.primitive_indices[id] as usize].intersect(r))
+    }
+
+    /// `sum_j W_ij m_j` for every vertex i.
+    fn transfer(&self, m: &[Vec3]) -> Vec<Vec3> {
+        (0..self.pos.len())
+            .into_par_iter()
+            .map(|i| {
+                let (a, b) = (self.row_start[i] as usize, self.row_start[i + 1] as usize);
+                (a..b).map(|k| m[self.cols[k] as usize] * self.weights[k]).sum()
+            })
+            .collect()
+    }
+
+    /// Light that entered at each vertex, as the exitance it gives after scattering under the
+    /// surface (identity outside subsurface materials).
+    fn scatter(&self, m: &[Vec3]) -> Vec<Vec3> {
+        (0..self.pos.len())
+            .into_par_iter()
+            .map(|j| {
+                let (a, b) = (self.scatter_start[j] as usize, self.scatter_start[j + 1] as usize);
+                if a == b {
+                    return m[j];
+                }
+                (a..b).map(|k| m[self.scatter_cols[k] as usize] * self.scatter_weights[k]).sum()
+            })
+            .collect()
+    }
+
+    /// The bounce irradiance at every vertex (mm, the lights' units), in scene order.
+    pub fn vertex_irradiance(&self, lights: &[Light]) -> Vec<Vec3> {
+        let (entered, reflected): (Vec<Vec3>, Vec<Vec3>) = (0..self.pos.len())
+            .into_par_iter()
+            .map(|j| {
+                let (p, n) = (self.pos[j], self.nrm[j]);
+                let mut e = Vec3::ZERO;
+                let mut reflected = Vec3::ZERO;
+                for l in lights {
+                    let (to_light, irr, dist) = light_at(l, p);
+                    let c = n.dot(to_light);
+                    if c <= 0.0 || irr == Vec3::ZERO {
+                        continue;
+                    }
+                    if l.cast_shadows && self.occluded(p + n * self.eps, to_light, dist) {
+                        continue;
+                    }
+                    let t = self.boundary[j].entry(c);
+                    e += irr * c * t;
+                    reflected += irr * c * (1.0 - t);
+                }
+                (self.rho[j] * e, reflected)
+            })
+            .unzip();
+        // The exitance: the entered light scattered under the surface, plus what the boundary
+        // reflected (as if diffusely).
+        let m: Vec<Vec3> = self.scatter(&entered).into_iter().zip(reflected).map(|(a, b)| a + b).collect();
+        let mut bounce = self.transfer(&m);
+        let mut total = bounce.clone();
+        for _ in 1..self.bounces.max(1) {
+            let m2: Vec<Vec3> =
+                bounce.iter().enumerate().map(|(j, e)| self.rho[j] * self.boundary[j].diffuse_entry * *e).collect();
+            bounce = self.transfer(&self.scatter(&m2));
+            for (t, b) in total.iter_mut().zip(&bounce) {
+                *t += *b;
+            }
+        }
+        total
+    }
+
+    /// `vertex_irradiance` in the GPU buffer's layout (vec4 per vertex, alpha unused).
+    pub fn gpu_data(&self, lights: &[Light]) -> Vec<[f32; 4]> {
+        let e = self.vertex_irradiance(lights);
+        let mut out = vec![[0.0f32; 4]; self.layout.len];
+        for (d, first) in self.vertex_first.iter().enumerate() {
+            for k in 0..self.layout.count[d] {
+                let v = e[first + k];
+                out[self.layout.first[d] + k] = [v.x, v.y, v.z, 0.0];
+            }
+        }
+        out
+    }
+}
+
+/// Scattering under the surface between the vertices of each subsurface object (compressed
+/// sparse rows): the light entering at vertex k spreads over the vertices j within 3 sigma of
+/// the widest Gaussian by the profile R(|p_j - p_k|) times their area, normalised so that all
+/// of it leaves again (the reflectance is in rho); straight-line distances stand in for those
+/// along the surface. Empty rows for every other vertex.
+fn scattering(
+    scene: &Scene,
+    subsurface: bool,
+    vertex_first: &[usize],
+    pos: &[Vec3],
+) -> (Vec<u32>, Vec<u32>, Vec<Vec3>) {
+    use std::collections::HashMap;
+    let n = pos.len();
+    let mut rows: Vec<Vec<(u32, Vec3)>> = vec![Vec::new(); n];
+    for (d, o) in scene.objects.iter().enumerate() {
+        let (Some(g), true) = (&scene.materials[o.material].sog, subsurface) else {
+            continue;
+        };
+        let first = vertex_first[d];
+        let count = o.mesh.vertex_count();
+        let mut area = vec![0.0f32; count];
+        for t in o.mesh.indices.chunks_exact(3) {
+            let (a, b, c) = (pos[first + t[0] as usize], pos[first + t[1] as usize], pos[first + t[2] as usize]);
+            let third = (b - a).cross(c - a).length() / 6.0;
+            for v in t {
+                area[*v as usize] += third;
+            }
+        }
+        let v_max = g.iter().map(|g| g.variance).fold(0.0f32, f32::max).max(1e-8);
+        let reach = 3.0 * v_max.sqrt();
+        let profile = |r2: f32| -> Vec3 {
+            g.iter().map(|g| g.weight * ((-r2 / (2.0 * g.variance)).exp() / (std::f32::consts::TAU * g.variance))).sum()
+        };
+        let cell = |p: Vec3| ((p / reach).floor().as_ivec3()).to_array();
+        let mut grid: HashMap<[i32; 3], Vec<usize>> = HashMap::new();
+        for k in 0..count {
+            grid.entry(cell(pos[first + k])).or_default().push(k);
+        }
+        // Per source k: its neighbours' weights A_j R(d_jk), normalised over j.
+        let columns: Vec<Vec<(usize, Vec3)>> = (0..count)
+            .into_par_iter()
+            .map(|k| {
+                let pk = pos[first + k];
+                let c = cell(pk);
+                let mut col = Vec::new();
+                let mut sum = Vec3::ZERO;
+                for dx in -1..=1 {
+                    for dy in -1..=1 {
+                        for dz in -1..=1 {
+                            let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) else {
+                                continue;
+                            };
+                            for &j in list {
+                                let r2 = pos[first + j].distance_squared(pk);
+                                if r2 > reach * reach {
+                                    continue;
+                                }
+                                // A vertex's own share: the profile's mass within its area's
+                                // radius, where the narrow Gaussians sit.
+                                let w = if j == k {
+                                    let r0 = (area[k] / std::f32::consts::PI).sqrt();
+                                    g.iter().map(|g| g.weight * (1.0 - (-r0 * r0 / (2.0 * g.variance)).exp())).sum()
+                                } else {
+                                    profile(r2) * area[j]
+                                };
+                                sum += w;
+                                col.push((j, w));
+                            }
+                        }
+                    }
+                }
+                let inv = Vec3::select(sum.cmpgt(Vec3::ZERO), sum.recip(), Vec3::ZERO);
+                col.into_iter().map(|(j, w)| (j, w * inv * area[k] / area[j].max(1e-12))).collect()
+            })
+            .collect();
+        // Exitance at j = sum_k (entered at k) A_k f_jk / A_j: transpose the columns into rows.
+        for (k, col) in columns.into_iter().enumerate() {
+            for (j, w) in col {
+                rows[first + j].push(((first + k) as u32, w));
+            }
+        }
+    }
+    let mut start = Vec::with_capacity(n + 1);
+    let (mut cols, mut weights) = (Vec::new(), Vec::new());
+    start.push(0u32);
+    for r in rows {
+        for (c, w) in r {
+            cols.push(c);
+            weights.push(w);
+        }
+        start.push(cols.len() as u32);
+    }
+    (start, cols, weights)
+}
+
+/// Direction to the light, its irradiance at normal incidence, and the distance to it (infinite
+/// for a directional light); as `glsl/common/lights.glsl` `light_at`.
+fn light_at(l: &Light, p: Vec3) -> (Vec3, Vec3, f32) {
+    let radiance = l.color * l.intensity;
+    match l.kind {
+        LightKind::Directional { direction } => (-direction.normalize(), radiance, f32::INFINITY),
+        LightKind::Point { position } => {
+            let d = position - p;
+            let d2 = d.length_squared().max(1e-6);
+            (d / d2.sqrt(), radiance / d2, d2.sqrt())
+        }
+        LightKind::Spot { position, direction, inner_cone_deg, outer_cone_deg } => {
+            let d = position - p;
+            let d2 = d.length_squared().max(1e-6);
+            let to = d / d2.sqrt();
+            let c = (-to).dot(direction.normalize());
+            let (co, ci) = (outer_cone_deg.to_radians().cos(), inner_cone_deg.to_radians().cos());
+            let x = ((c - co) / (ci - co).max(1e-6)).clamp(0.0, 1.0);
+            (to, radiance / d2 * (x * x * (3.0 - 2.0 * x)), d2.sqrt())
+        }
+    }
+}
+
+/// The total diffuse reflectance the active technique gives the material, before its albedo
+/// texture: the Gaussians' summed weights times the albedo for subsurface materials under a
+/// subsurface technique, otherwise the baseline's colour (`gpu_scene.rs`: the plain albedo
+/// under a texture, else the material's diffuse albedo).
+fn reflectance(m: &Material, subsurface: bool) -> Vec3 {
+    match (&m.sog, subsurface) {
+        (Some(g), true) => g.iter().map(|g| g.weight).sum::<Vec3>() * m.albedo,
+        _ if m.albedo_texture.is_some() => m.albedo,
+        _ => m.diffuse_albedo(),
+    }
+}
+
+/// The albedo texture at a vertex's UV (nearest texel, wrapped; sRGB decoded), or 1.
+fn texture_at(m: &Material, uv: Option<[f32; 2]>) -> Vec3 {
+    let (Some(t), Some(uv)) = (&m.albedo_texture, uv) else {
+        return Vec3::ONE;
+    };
+    if t.width == 0 || t.height == 0 {
+        return Vec3::ONE;
+    }
+    let x = ((uv[0].rem_euclid(1.0) * t.width as f32) as u32).min(t.width - 1);
+    let y = (((1.0 - uv[1]).rem_euclid(1.0) * t.height as f32) as u32).min(t.height - 1);
+    let i = ((y * t.width + x) * 4) as usize;
+    let px = &t.rgba8[i..i + 3];
+    if t.srgb {
+        Vec3::new(srgb_to_linear(px[0]), srgb_to_linear(px[1]), srgb_to_linear(px[2]))
+    } else {
+        Vec3::new(px[0] as f32, px[1] as f32, px[2] as f32) / 255.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::LoadOptions;
+
+    /// A floor (x from 0 to `l`, z from -w/2 to w/2, normal +Y) and a wall of height h at x = 0
+    /// facing it (+X), both Lambertian; a directional light along -X lights the wall only.
+    fn floor_and_wall(h: f32, w: f32, l: f32, seg: u32) -> Scene {
+        let text = format!(
+            r#"
+interreflection = true
+ambient = [0, 0, 0]
+[camera]
+position = [150.0, 400.0, 0.0]
+target = [150.0, 0.0, 0.0]
+up = [1.0, 0.0, 0.0]
+fov_y = 40.0
+[[material]]
+name = "floor"
+diffuse = [0.5, 0.5, 0.5]
+[[material]]
+name = "wall"
+diffuse = [0.8, 0.4, 0.2]
+[[object]]
+name = "floor"
+shape = {{ type = "plane", size_x = {l}, size_z = {w}, segments = {seg} }}
+material = "floor"
+translate = [{fx}, 0.0, 0.0]
+[[object]]
+name = "wall"
+shape = {{ type = "plane", size_x = {h}, size_z = {w}, segments = {seg} }}
+material = "wall"
+rotate_deg = [0.0, 0.0, -90.0]
+translate = [0.0, {wy}, 0.0]
+[[light]]
+type = "directional"
+direction = [-1.0, 0.0, 0.0]
+intensity = 2.0
+"#,
+            fx = l / 2.0,
+            wy = h / 2.0
+        );
+        Scene::from_toml_str(&text, std::path::Path::new("floor-and-wall.toml"), &LoadOptions::default()).unwrap()
+    }
+
+    /// The form factor from a floor element at distance x from the wall (on its centre line) to
+    /// the wall rectangle (height h, width w): the integral of x y / (pi r^4) over the wall,
+    /// by the midpoint rule on a fine grid.
+    fn form_factor(x: f32, h: f32, w: f32) -> f64 {
+        let (ny, nz) = (400, 800);
+        let (x, h, w) = (x as f64, h as f64, w as f64);
+        let mut sum = 0.0;
+        for iy in 0..ny {
+            let y = (iy as f64 + 0.5) * h / ny as f64;
+            for iz in 0..nz {
+                let z = -w / 2.0 + (iz as f64 + 0.5) * w / nz as f64;
+                let r2 = x * x + y * y + z * z;
+                sum += x * y / (std::f64::consts::PI * r2 * r2);
+            }
+        }
+        sum * (h / ny as f64) * (w / nz as f64)
+    }
+
+    #[test]
+    fn a_floor_gets_the_walls_light_by_its_form_factor() {
+        let (h, w, l) = (100.0, 400.0, 300.0);
+        let scene = floor_and_wall(h, w, l, 60);
+        let ir = Interreflection::new(&scene, false, 4096, 1);
+        let e = ir.vertex_irradiance(&scene.lights);
+        // The wall's exitance: its albedo times the light's irradiance at normal incidence
+        // (a plain diffuse material has no boundary: all of it enters).
+        let m_wall = Vec3::new(0.8, 0.4, 0.2) * 2.0;
+        let floor = &scene.objects[0];
+        let mut checked = 0;
+        for (i, p) in floor.mesh.positions.iter().enumerate() {
+            let wp = floor.transform.transform_point3(Vec3::from(*p));
+            // Away from the floor's edges, on the centre line.
+            if wp.z.abs() > 1.0 || !(10.0..=150.0).contains(&wp.x) {
+                continue;
+            }
+            let want = m_wall * form_factor(wp.x, h, w) as f32;
+            let got = e[ir.vertex_first[0] + i];
+            // 4096 stratified rays: the form factor (0.07-0.45 here) is estimated to about 1 %
+            // (1024 gave 0.1-1.5 % up to 110 mm, 3-4.5 % at 0.06; stratification beats the hit
+            // fraction's binomial noise three times); 4 % covers that three times over (the
+            // wall's vertices' light is exact: it is uniform).
+            let rel = ((got - want) / want).abs().max_element();
+            assert!(rel < 0.04, "floor at x = {} mm: bounce irradiance {got} against {want} ({rel:.3})", wp.x);
+            checked += 1;
+        }
+        assert!(checked >= 10, "only {checked} floor vertices checked");
+        // The wall gets nothing back from the unlit floor in one bounce.
+        let wall = &scene.objects[1];
+        let first = ir.vertex_first[1];
+        let wall_max = (0..wall.mesh.vertex_count()).map(|i| e[first + i].max_element()).fold(0.0, f32::max);
+        assert!(wall_max < 1e-6, "the unlit floor sent {wall_max} to the wall");
+    }
+
+    #[test]
+    fn scattering_under_the_surface_keeps_the_light_that_entered() {
+        // A skin ball lit on one side: what enters at a vertex leaves again over its neighbours
+        // (the reflectance is rho's, applied before), so the exitance integrated over the
+        // surface equals the entered power, and light reaches vertices that had none.
+        let text = r#"
+[camera]
+position = [0.0, 0.0, 200.0]
+target = [0.0, 0.0, 0.0]
+fov_y = 30.0
+[[material]]
+name = "skin"
+preset = "skin1"
+gaussians = "skin-deon-2007"
+[[object]]
+name = "ball"
+shape = { type = "sphere", radius = 20.0, segments = 48 }
+material = "skin"
+[[light]]
+type = "directional"
+direction = [0.0, 0.0, -1.0]
+intensity = 1.0
+"#;
+        let scene = Scene::from_toml_str(text, std::path::Path::new("ball.toml"), &LoadOptions::default()).unwrap();
+        let ir = Interreflection::new(&scene, true, 16, 1);
+        let mesh = &scene.objects[0].mesh;
+        let mut area = vec![0.0f32; mesh.vertex_count()];
+        for t in mesh.indices.chunks_exact(3) {
+            let p = |i: u32| ir.pos[i as usize];
+            let third = (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0])).length() / 6.0;
+            for v in t {
+                area[*v as usize] += third;
+            }
+        }
+        // Light entering the front half, none at the back.
+        let entered: Vec<Vec3> =
+            ir.pos.iter().map(|p| if p.z > 0.0 { Vec3::new(1.0, 0.5, 0.25) } else { Vec3::ZERO }).collect();
+        let out = ir.scatter(&entered);
+        let power = |m: &[Vec3]| m.iter().zip(&area).map(|(m, a)| *m * *a).sum::<Vec3>();
+        let (p_in, p_out) = (power(&entered), power(&out));
+        // Exact up to float sums over ~2300 vertices.
+        assert!(((p_out - p_in) / p_in).abs().max_element() < 1e-3, "entered {p_in}, left {p_out}");
+        // Red spreads past the terminator: the widest Gaussian (sigma 2.7 mm) reaches vertices
+        // 2 mm behind it.
+        let behind =
+            ir.pos.iter().zip(&out).filter(|(p, _)| p.z < -2.0 && p.z > -3.0).map(|(_, m)| m.x).fold(0.0, f32::max);
+        assert!(behind > 1e-3, "no light 2 mm past the terminator: {behind}");
+        // The baseline does not scatter.
+        let flat = Interreflection::new(&scene, false, 16, 1).scatter(&entered);
+        assert_eq!(flat, entered);
+    }
+}
