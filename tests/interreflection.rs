@@ -116,7 +116,7 @@ fn a_floor_beside_a_lit_wall_gets_the_walls_light_by_its_form_factor() {
         let ff = ZS.map(|k| form_factor(x, k as f32 * 5.0)).sum::<f32>() / ZS.count() as f32;
         let want = FLOOR_ALBEDO / std::f32::consts::PI * m_wall * ff;
         let got = floor_radiance(&on, &img.hdr_rgba32f, x);
-        // Each vertex's bounce light comes from 121 stratified rays: a few per cent of noise
+        // Each vertex's bounce light comes from 144 stratified rays: a few per cent of noise
         // where the wall fills a tenth to a half of the floor's hemisphere (the form factor
         // here is 0.10-0.42). The 25 pixels span about 25 vertices, whose noise averages to
         // about 1 %; the light varies linearly between vertices 5 mm apart, which a curve this

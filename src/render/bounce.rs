@@ -52,9 +52,11 @@ use rayon::prelude::*;
 use crate::profiles::fresnel;
 use crate::scene::{Light, LightKind, Material, Scene};
 
-/// Rays per vertex for the transfer: the bounce light at a vertex then has about
-/// 1 / sqrt(rays) relative noise where half its hemisphere sees lit surfaces (9 % at 128).
-pub const DEFAULT_RAYS: u32 = 128;
+/// Rays per vertex for the transfer, in 12 x 12 strata of the cosine-weighted hemisphere (a
+/// count that is not a square is rounded up to one). On the floor beside a wall the bounce
+/// light at a vertex is then within a few per cent where the wall fills a tenth of the
+/// hemisphere or more (`tests/interreflection.rs`).
+pub const DEFAULT_RAYS: u32 = 144;
 /// Bounces carried (the second adds about rho times the first's share: 4-8 % more on skin).
 pub const DEFAULT_BOUNCES: u32 = 2;
 
