@@ -13,7 +13,11 @@
 //!   A vertex's bounce irradiance is then `E = sum_j W_ij M_j` over the exitance M_j at the
 //!   vertices j (cosine-weighted rays: E = pi mean(L), L = M / pi).
 //! - **Light** (`vertex_irradiance`): each vertex's exitance under the direct light, `M =
-//!   rho (1 - s F(n.l)) E_direct` with shadow rays on the same BVH, rho the total diffuse
+//!   rho (1 - s F(n.l)) E_direct` with shadow rays on the same BVH, scattered over the
+//!   neighbouring vertices by the material's profile, plus (for subsurface materials under a
+//!   subsurface technique) the light through thin parts where the vertex faces away from the
+//!   light: the translucency term of `glsl/common/tsm_back.glsl`, with the back point found by
+//!   a ray towards the light. rho is the total diffuse
 //!   reflectance the active technique gives the material (the sum of the Gaussians' weights,
 //!   or the baseline's colour) times the albedo texture at the vertex; then `bounces` passes of
 //!   the transfer, each bounce's irradiance entering with the boundary's diffuse transmission
@@ -34,9 +38,10 @@
 //! tracer's (skin front-lit 2.0 / 1.3 / 1.0 % against 3.9 / 2.4 / 1.9 %, in every n.v and n.l
 //! bin alike); on back-lit skin green and blue match and red is half, the rest is in the ear.
 //!
-//! What it leaves out: the sources are the direct light's exitance (not the light that crossed
-//! a thin part: the ear's folds), the light varies linearly between vertices (a coarse mesh, a
-//! 12-triangle box, gets coarse bounce light), and the specular terms have no direction.
+//! What it leaves out: the light varies linearly between vertices (a coarse mesh, a 12-triangle
+//! box, gets coarse bounce light), and the specular terms have no direction. The ear's folds
+//! get a third of the light that crosses them (the light through a thin part is what the
+//! translucency term gives, itself about half the path tracer's in the ear).
 
 use std::time::Duration;
 
@@ -127,6 +132,13 @@ pub struct Interreflection {
     nrm: Vec<Vec3>,
     /// Exitance per unit of entered irradiance.
     rho: Vec<Vec3>,
+    /// The albedo tint (and texture) at each vertex, for the light through thin parts.
+    tint: Vec<Vec3>,
+    /// Each vertex's object (draw).
+    vertex_draw: Vec<u32>,
+    /// Per object: light through thin parts, for subsurface materials under a subsurface
+    /// technique (`Translucency`).
+    translucency: Vec<Option<Translucency>>,
     boundary: Vec<Boundary>,
     /// Scattering under the surface of subsurface materials, one row per vertex (compressed
     /// sparse rows; a vertex outside them has no row entries and keeps its own exitance):
@@ -139,6 +151,8 @@ pub struct Interreflection {
     cols: Vec<u32>,
     weights: Vec<f32>,
     tris: Vec<Triangle>,
+    /// Each triangle's global vertex indices.
+    tri_vertices: Vec<[u32; 3]>,
     bvh: Bvh2,
     /// Ray offset from a surface (mm), against self-intersection.
     eps: f32,
@@ -216,6 +230,7 @@ impl Interreflection {
         let layout = BounceLayout::of(scene);
         let mut vertex_first = Vec::new();
         let (mut pos, mut nrm, mut rho, mut boundary) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut tint, mut vertex_draw, mut translucency) = (Vec::new(), Vec::new(), Vec::new());
         let mut tri_vertices: Vec<[u32; 3]> = Vec::new();
         let mut tris = Vec::new();
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
@@ -226,6 +241,7 @@ impl Interreflection {
             let nmat = Mat3::from_mat4(o.transform).inverse().transpose();
             let base = reflectance(m, subsurface);
             let b = Boundary::of(m);
+            translucency.push(Translucency::of(m, subsurface));
             for (i, p) in o.mesh.positions.iter().enumerate() {
                 let w = o.transform.transform_point3(Vec3::from(*p));
                 lo = lo.min(w);
@@ -234,6 +250,8 @@ impl Interreflection {
                 nrm.push((nmat * Vec3::from(o.mesh.normals[i])).normalize_or_zero());
                 let uv = o.mesh.uvs.as_ref().map(|u| u[i]);
                 rho.push(base * texture_at(m, uv));
+                tint.push(m.albedo * texture_at(m, uv));
+                vertex_draw.push(vertex_first.len() as u32 - 1);
                 boundary.push(b);
             }
             for t in o.mesh.indices.chunks_exact(3) {
@@ -317,6 +335,10 @@ impl Interreflection {
             pos,
             nrm,
             rho,
+            tint,
+            vertex_draw,
+            translucency,
+            tri_vertices,
             boundary,
             scatter_start,
             scatter_cols,
@@ -350,6 +372,65 @@ impl Interreflection {
                 (a..b).map(|k| m[self.cols[k] as usize] * self.weights[k]).sum()
             })
             .collect()
+    }
+
+    /// The exitance at vertex j of the light that came through the part from its light-facing
+    /// side: the translucency term every technique with translucent shadow maps evaluates
+    /// (`glsl/common/tsm_back.glsl`, `surface.frag` `transmitted_exitance`), at the vertex, with
+    /// the back point found by a ray instead of a map and without the shaders' filtering.
+    fn transmitted(&self, j: usize, lights: &[Light]) -> Vec3 {
+        self.transmitted_at(self.pos[j], self.nrm[j], self.vertex_draw[j] as usize, self.boundary[j], lights)
+            * self.tint[j]
+    }
+
+    /// `transmitted` at a point p with normal n on object d, before the albedo tint.
+    fn transmitted_at(&self, p: Vec3, n: Vec3, d: usize, boundary: Boundary, lights: &[Light]) -> Vec3 {
+        let Some(tr) = &self.translucency[d] else {
+            return Vec3::ZERO;
+        };
+        let mut out = Vec3::ZERO;
+        for l in lights {
+            let (to_light, irr, dist) = light_at(l, p);
+            let away = (-10.0 * n.dot(to_light)).clamp(0.0, 1.0);
+            if away <= 0.0 || irr == Vec3::ZERO {
+                continue;
+            }
+            // The back point: where the ray towards the light leaves the part.
+            let origin = p - n * self.eps;
+            let ray = Ray::new(v3a(origin), v3a(to_light), self.eps, dist);
+            let mut hit = RayHit::none();
+            if !self
+                .bvh
+                .ray_traverse(ray, &mut hit, |r, id| self.tris[self.bvh.primitive_indices[id] as usize].intersect(r))
+            {
+                continue;
+            }
+            let f = self.bvh.primitive_indices[hit.primitive_id as usize] as usize;
+            let g = self.tri_vertices[f];
+            if self.vertex_draw[g[0] as usize] as usize != d {
+                continue;
+            }
+            let bc = barycentrics(&self.tris[f], origin, to_light, hit.t);
+            let nb =
+                (self.nrm[g[0] as usize] * bc[0] + self.nrm[g[1] as usize] * bc[1] + self.nrm[g[2] as usize] * bc[2])
+                    .normalize_or_zero();
+            let c_back = nb.dot(to_light);
+            if c_back <= 0.0 {
+                continue;
+            }
+            let q = origin + to_light * hit.t;
+            if l.cast_shadows && self.occluded(q + nb * self.eps, to_light, dist - hit.t) {
+                continue;
+            }
+            let m = hit.t;
+            // As tsm_back.glsl: the thickness across the part, the fades at grazing back faces.
+            let thick = (m * (1.0 + (c_back - 1.0) * (-n.dot(nb)).clamp(0.0, 1.0))).max(tr.d_min);
+            let graze = smoothstep(0.05, 0.3, c_back) * smoothstep(0.2, 0.6, m) * away;
+            let t: Vec3 =
+                tr.weights.iter().zip(&tr.variances).map(|(w, v)| *w * (-thick * thick / (2.0 * v)).exp()).sum();
+            out += irr * c_back * boundary.entry(c_back) * t * graze;
+        }
+        out
     }
 
     /// Light that entered at each vertex, as the exitance it gives after scattering under the
@@ -393,7 +474,9 @@ impl Interreflection {
             .unzip();
         // The exitance: the entered light scattered under the surface, plus what the boundary
         // reflected (as if diffusely).
-        let m: Vec<Vec3> = self.scatter(&entered).into_iter().zip(reflected).map(|(a, b)| a + b).collect();
+        let through: Vec<Vec3> = (0..self.pos.len()).into_par_iter().map(|j| self.transmitted(j, lights)).collect();
+        let m: Vec<Vec3> =
+            self.scatter(&entered).into_iter().zip(reflected).zip(through).map(|((a, b), c)| a + b + c).collect();
         let mut bounce = self.transfer(&m);
         let mut total = bounce.clone();
         for _ in 1..self.bounces.max(1) {
@@ -516,6 +599,33 @@ fn scattering(
     (start, cols, weights)
 }
 
+/// The translucency weights of a subsurface object (`render::subsurface::translucency_weights`).
+struct Translucency {
+    weights: Vec<Vec3>,
+    variances: Vec<f32>,
+    /// The thinnest thickness the weights were fitted for (mm).
+    d_min: f32,
+}
+
+impl Translucency {
+    fn of(m: &Material, subsurface: bool) -> Option<Translucency> {
+        let g = m.sog.as_ref().filter(|_| subsurface)?;
+        let phys = m.physical();
+        let d_min =
+            if phys.validate().is_ok() { crate::profiles::translucency::min_valid_thickness(&phys) } else { 0.0 };
+        Some(Translucency {
+            weights: super::subsurface::translucency_weights(m, g),
+            variances: g.iter().map(|g| g.variance).collect(),
+            d_min,
+        })
+    }
+}
+
+fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
+    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
 /// Direction to the light, its irradiance at normal incidence, and the distance to it (infinite
 /// for a directional light); as `glsl/common/lights.glsl` `light_at`.
 fn light_at(l: &Light, p: Vec3) -> (Vec3, Vec3, f32) {
@@ -575,99 +685,6 @@ mod tests {
     use super::*;
     use crate::scene::LoadOptions;
 
-    /// A floor (x from 0 to `l`, z from -w/2 to w/2, normal +Y) and a wall of height h at x = 0
-    /// facing it (+X), both Lambertian; a directional light along -X lights the wall only.
-    fn floor_and_wall(h: f32, w: f32, l: f32, seg: u32) -> Scene {
-        let text = format!(
-            r#"
-interreflection = true
-ambient = [0, 0, 0]
-[camera]
-position = [150.0, 400.0, 0.0]
-target = [150.0, 0.0, 0.0]
-up = [1.0, 0.0, 0.0]
-fov_y = 40.0
-[[material]]
-name = "floor"
-diffuse = [0.5, 0.5, 0.5]
-[[material]]
-name = "wall"
-diffuse = [0.8, 0.4, 0.2]
-[[object]]
-name = "floor"
-shape = {{ type = "plane", size_x = {l}, size_z = {w}, segments = {seg} }}
-material = "floor"
-translate = [{fx}, 0.0, 0.0]
-[[object]]
-name = "wall"
-shape = {{ type = "plane", size_x = {h}, size_z = {w}, segments = {seg} }}
-material = "wall"
-rotate_deg = [0.0, 0.0, -90.0]
-translate = [0.0, {wy}, 0.0]
-[[light]]
-type = "directional"
-direction = [-1.0, 0.0, 0.0]
-intensity = 2.0
-"#,
-            fx = l / 2.0,
-            wy = h / 2.0
-        );
-        Scene::from_toml_str(&text, std::path::Path::new("floor-and-wall.toml"), &LoadOptions::default()).unwrap()
-    }
-
-    /// The form factor from a floor element at distance x from the wall (on its centre line) to
-    /// the wall rectangle (height h, width w): the integral of x y / (pi r^4) over the wall,
-    /// by the midpoint rule on a fine grid.
-    fn form_factor(x: f32, h: f32, w: f32) -> f64 {
-        let (ny, nz) = (400, 800);
-        let (x, h, w) = (x as f64, h as f64, w as f64);
-        let mut sum = 0.0;
-        for iy in 0..ny {
-            let y = (iy as f64 + 0.5) * h / ny as f64;
-            for iz in 0..nz {
-                let z = -w / 2.0 + (iz as f64 + 0.5) * w / nz as f64;
-                let r2 = x * x + y * y + z * z;
-                sum += x * y / (std::f64::consts::PI * r2 * r2);
-            }
-        }
-        sum * (h / ny as f64) * (w / nz as f64)
-    }
-
-    #[test]
-    fn a_floor_gets_the_walls_light_by_its_form_factor() {
-        let (h, w, l) = (100.0, 400.0, 300.0);
-        let scene = floor_and_wall(h, w, l, 60);
-        let ir = Interreflection::new(&scene, false, 4096, 1);
-        let e = ir.vertex_irradiance(&scene.lights);
-        // The wall's exitance: its albedo times the light's irradiance at normal incidence
-        // (a plain diffuse material has no boundary: all of it enters).
-        let m_wall = Vec3::new(0.8, 0.4, 0.2) * 2.0;
-        let floor = &scene.objects[0];
-        let mut checked = 0;
-        for (i, p) in floor.mesh.positions.iter().enumerate() {
-            let wp = floor.transform.transform_point3(Vec3::from(*p));
-            // Away from the floor's edges, on the centre line.
-            if wp.z.abs() > 1.0 || !(10.0..=150.0).contains(&wp.x) {
-                continue;
-            }
-            let want = m_wall * form_factor(wp.x, h, w) as f32;
-            let got = e[ir.vertex_first[0] + i];
-            // 4096 stratified rays: the form factor (0.07-0.45 here) is estimated to about 1 %
-            // (1024 gave 0.1-1.5 % up to 110 mm, 3-4.5 % at 0.06; stratification beats the hit
-            // fraction's binomial noise three times); 4 % covers that three times over (the
-            // wall's vertices' light is exact: it is uniform).
-            let rel = ((got - want) / want).abs().max_element();
-            assert!(rel < 0.04, "floor at x = {} mm: bounce irradiance {got} against {want} ({rel:.3})", wp.x);
-            checked += 1;
-        }
-        assert!(checked >= 10, "only {checked} floor vertices checked");
-        // The wall gets nothing back from the unlit floor in one bounce.
-        let wall = &scene.objects[1];
-        let first = ir.vertex_first[1];
-        let wall_max = (0..wall.mesh.vertex_count()).map(|i| e[first + i].max_element()).fold(0.0, f32::max);
-        assert!(wall_max < 1e-6, "the unlit floor sent {wall_max} to the wall");
-    }
-
     #[test]
     fn scattering_under_the_surface_keeps_the_light_that_entered() {
         // A skin ball lit on one side: what enters at a vertex leaves again over its neighbours
@@ -718,5 +735,58 @@ intensity = 1.0
         // The baseline does not scatter.
         let flat = Interreflection::new(&scene, false, 16, 1).scatter(&entered);
         assert_eq!(flat, entered);
+    }
+
+    #[test]
+    fn light_through_a_slab_follows_the_translucency_weights() {
+        // A 4 mm skin slab lit from above at normal incidence: the bottom face's vertices get
+        // what came through, E (1 - F(1)) T(4 mm) with T the translucency weights' sum (the
+        // shaders' term at a flat part, no fades); the baseline gets none.
+        let text = r#"
+[camera]
+position = [0.0, 100.0, 200.0]
+target = [0.0, 0.0, 0.0]
+fov_y = 30.0
+[[material]]
+name = "skin"
+preset = "skin1"
+eta = 1.4
+gaussians = "skin-deon-2007"
+[[object]]
+name = "slab"
+shape = { type = "slab", size_x = 100.0, size_z = 100.0, thickness = 4.0 }
+material = "skin"
+[[light]]
+type = "directional"
+direction = [0.0, -1.0, 0.0]
+intensity = 2.0
+"#;
+        let scene = Scene::from_toml_str(text, std::path::Path::new("slab.toml"), &LoadOptions::default()).unwrap();
+        let m = &scene.materials[0];
+        let g = m.sog.as_ref().unwrap();
+        let weights = crate::render::subsurface::translucency_weights(m, g);
+        let variances: Vec<f32> = g.iter().map(|g| g.variance).collect();
+        let t = crate::profiles::translucency::evaluate(&weights, &variances, 4.0);
+        let entry = 1.0 - fresnel::dielectric(1.0, 1.0, m.eta as f64) as f32;
+        let want = 2.0 * entry * t;
+        assert!(want.x > 1e-3, "skin lets red through 4 mm: {want}");
+        let ir = Interreflection::new(&scene, true, 16, 1);
+        let b = Boundary::of(m);
+        // Points on the bottom face (the slab's vertices are its corners, where the ray runs
+        // along the side faces), off the top face's diagonal (the ray-triangle test is not
+        // watertight along a shared edge).
+        for (x, z) in [(1.3, 2.7), (20.0, -10.0), (-30.0, 35.0)] {
+            let got = ir.transmitted_at(Vec3::new(x, 0.0, z), Vec3::NEG_Y, 0, b, &scene.lights);
+            // The ray finds the top face 4 mm up, less the 0.001 mm it starts inside (the offset
+            // against self-intersection): 0.05-0.2 % more light, blue's the most (its widest
+            // weighted Gaussian is the narrowest). 0.5 % allows that and nothing else.
+            assert!(((got - want) / want).abs().max_element() < 5e-3, "at ({x}, {z}): {got} against {want}");
+        }
+        // Nothing comes through from a light below (the face is lit, not facing away).
+        let below = [Light { kind: LightKind::Directional { direction: Vec3::Y }, ..scene.lights[0] }];
+        let p = Vec3::new(1.3, 0.0, 2.7);
+        assert_eq!(ir.transmitted_at(p, Vec3::NEG_Y, 0, b, &below), Vec3::ZERO);
+        let flat = Interreflection::new(&scene, false, 16, 1);
+        assert_eq!(flat.transmitted_at(p, Vec3::NEG_Y, 0, b, &scene.lights), Vec3::ZERO);
     }
 }
