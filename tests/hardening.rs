@@ -217,6 +217,61 @@ shadow_map_size = 256
     }
 }
 
+/// Interreflection's bounce light varies linearly between vertices: an object mostly in
+/// triangles wider than a tenth of the scene is named in one warning (with the fix), and the
+/// same plane in 40 x 40 quads is not.
+#[test]
+fn coarse_meshes_are_named_for_interreflection() {
+    let dir = out_dir().join("coarse-bounce");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (segments, expected) in [(1, 1), (40, 0)] {
+        let scene = dir.join(format!("coarse-{segments}.toml"));
+        std::fs::write(
+            &scene,
+            format!(
+                r#"interreflection = true
+[camera]
+position = [0.0, 150.0, 250.0]
+target = [0.0, 20.0, 0.0]
+fov_y = 40.0
+[output]
+width = 48
+height = 32
+[[material]]
+name = "grey"
+diffuse = [0.5, 0.5, 0.5]
+[[object]]
+name = "ground"
+shape = {{ type = "plane", size_x = 300.0, size_z = 300.0, segments = {segments} }}
+material = "grey"
+[[object]]
+name = "ball"
+shape = {{ type = "sphere", radius = 20.0, segments = 32 }}
+material = "grey"
+translate = [0.0, 20.0, 0.0]
+[[light]]
+type = "directional"
+direction = [0.3, -1.0, 0.2]
+intensity = 3.0
+shadow_map_size = 256
+"#
+            ),
+        )
+        .unwrap();
+        let mut cmd = lucent();
+        cmd.arg("render").arg(&scene).arg("-o").arg(dir.join(format!("coarse-{segments}.png")));
+        let o = run_bounded(cmd, Duration::from_secs(120));
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{stderr}");
+        let warnings: Vec<&str> = stderr.lines().filter(|l| l.starts_with("warning: ")).collect();
+        assert_eq!(warnings.len(), expected, "segments = {segments}: {stderr}");
+        if let Some(w) = warnings.first() {
+            assert!(w.contains(&format!("coarse-{segments}.toml")) && w.contains("\"ground\""), "{w}");
+            assert!(w.contains("100 %") && w.contains("interreflection") && w.contains("segments"), "{w}");
+        }
+    }
+}
+
 /// With no Vulkan driver (the loader pointed at an empty ICD list), one line says what is
 /// missing and how to install lavapipe on Debian.
 #[test]

@@ -17,7 +17,9 @@ use serde::Serialize;
 
 use super::cli::BenchArgs;
 pub use super::common::group_of;
-use super::common::{check_memory, check_validation, load_scene, open_device, warn_framing, warn_uvs};
+use super::common::{
+    check_memory, check_validation, load_scene, open_device, warn_coarse_bounce, warn_framing, warn_uvs,
+};
 use crate::render::memory::format_bytes;
 use crate::render::{RenderOptions, Renderer, Technique};
 use crate::scene::Scene;
@@ -347,6 +349,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let scene = load_scene(args.scene.as_deref(), args.assets.as_deref(), strictest)?;
     warn_framing(&scene, args.width.unwrap_or(scene.width), args.height.unwrap_or(scene.height));
     warn_uvs(&scene, strictest);
+    warn_coarse_bounce(&scene);
     let ctx = open_device(&args.device)?;
     let log = ctx.validation_log();
 

@@ -60,6 +60,27 @@ pub fn warn_uvs(scene: &Scene, technique: Technique) -> usize {
     n
 }
 
+/// With interreflection on, prints one warning line per object whose bounce light would be
+/// coarse (`render::bounce::coarse_objects`: it is interpolated between the corners of large
+/// triangles). Returns how many.
+pub fn warn_coarse_bounce(scene: &Scene) -> usize {
+    if !scene.interreflection {
+        return 0;
+    }
+    let file = scene.source.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "<built-in scene>".into());
+    let coarse = crate::render::bounce::coarse_objects(scene);
+    for c in &coarse {
+        eprintln!(
+            "warning: {file}: object {:?}: {:.0} % of it is in triangles up to {:.0} mm across ({:.0} % of the scene), between whose corners interreflection interpolates its bounce light, so that light is coarse there; subdivide the mesh (a procedural plane takes `segments`)",
+            c.name,
+            100.0 * c.area_fraction,
+            c.longest_mm,
+            100.0 * c.longest_mm / c.scene_mm
+        );
+    }
+    coarse.len()
+}
+
 /// Estimates the GPU memory of rendering `scene` with `options` and refuses it (before anything
 /// is allocated) when it exceeds the device's budget.
 pub fn check_memory(ctx: &Context, scene: &Scene, options: &RenderOptions) -> Result<MemoryEstimate> {

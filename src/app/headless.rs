@@ -5,7 +5,9 @@ use std::time::Instant;
 use anyhow::{bail, Context as _, Result};
 
 use super::cli::RenderArgs;
-use super::common::{check_memory, check_validation, load_scene, open_device, warn_framing, warn_uvs};
+use super::common::{
+    check_memory, check_validation, load_scene, open_device, warn_coarse_bounce, warn_framing, warn_uvs,
+};
 use crate::render::memory::format_bytes;
 use crate::render::{output, RenderOptions, RenderedImage, Renderer};
 use crate::scene::Scene;
@@ -65,6 +67,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     warn_framing(&scene, options.width, options.height);
     warn_uvs(&scene, options.technique);
+    warn_coarse_bounce(&scene);
     let ctx = open_device(&args.device)?;
     let log = ctx.validation_log();
     let t_load = t0.elapsed();

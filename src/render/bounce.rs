@@ -62,6 +62,25 @@ use crate::scene::{Light, LightKind, Material, Scene};
 /// light at a vertex is then within a few per cent where the wall fills a tenth of the
 /// hemisphere or more (`tests/interreflection.rs`).
 pub const DEFAULT_RAYS: u32 = 144;
+/// At most this many transfer rays in all (about 3 s on two cores): a mesh with more than
+/// RAY_BUDGET / DEFAULT_RAYS vertices (55k) gets fewer rays per vertex, down to 16.
+pub const RAY_BUDGET: u64 = 8_000_000;
+/// Scattering under the surface is left out for an object whose vertices would have more
+/// neighbours within the profile's reach than this in all (a dense mesh against a wide
+/// profile); the bounce light then enters where it lands.
+const MAX_SCATTER_ENTRIES: f64 = 3e7;
+
+/// A triangle edge longer than this fraction of the scene's extent gets a warning.
+const COARSE_EDGE: f32 = 0.1;
+
+/// Rays per vertex for `vertices` vertices: `requested` within the budget, a square number of
+/// strata, at least 16.
+pub fn rays_per_vertex(vertices: usize, requested: u32) -> u32 {
+    let budget = (RAY_BUDGET / vertices.max(1) as u64).min(u32::MAX as u64) as u32;
+    let side = (requested.min(budget) as f32).sqrt().floor().max(4.0) as u32;
+    side * side
+}
+
 /// Bounces carried (the second adds about rho times the first's share: 4-8 % more on skin).
 pub const DEFAULT_BOUNCES: u32 = 2;
 
@@ -268,8 +287,15 @@ impl Interreflection {
         let extent = if lo.x.is_finite() { (hi - lo).max_element() } else { 1.0 };
         let eps = (extent * 1e-5).max(1e-4);
         let bvh = build_bvh2_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default());
-        let side = (rays.max(1) as f32).sqrt().ceil() as u32;
-        let n_rays = side * side;
+        let n_rays = rays_per_vertex(pos.len(), (rays.max(1) as f32).sqrt().ceil().powi(2) as u32);
+        if n_rays < rays {
+            log::warn!(
+                "interreflection: {} vertices, so {n_rays} rays from each instead of {rays} (at most {RAY_BUDGET} in all): \
+                 its bounce light is noisier",
+                pos.len()
+            );
+        }
+        let side = (n_rays as f32).sqrt().round() as u32;
         let rows: Vec<Vec<(u32, f32)>> = (0..pos.len())
             .into_par_iter()
             .map(|i| {
@@ -534,6 +560,17 @@ fn scattering(
         }
         let v_max = g.iter().map(|g| g.variance).fold(0.0f32, f32::max).max(1e-8);
         let reach = 3.0 * v_max.sqrt();
+        let total_area: f32 = area.iter().sum();
+        let neighbours =
+            (count as f64 * std::f64::consts::PI * (reach * reach) as f64 / total_area.max(1e-12) as f64).max(1.0);
+        if count as f64 * neighbours > MAX_SCATTER_ENTRIES {
+            log::warn!(
+                "interreflection: object \"{}\" has {count} vertices, about {neighbours:.0} within its profile's reach \
+                 ({reach:.1} mm) each: its bounce light is not scattered under the surface",
+                o.name
+            );
+            continue;
+        }
         let profile = |r2: f32| -> Vec3 {
             g.iter().map(|g| g.weight * ((-r2 / (2.0 * g.variance)).exp() / (std::f32::consts::TAU * g.variance))).sum()
         };
@@ -624,6 +661,55 @@ impl Translucency {
 fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
     let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
+}
+
+/// An object whose bounce light is coarse: a tenth of its area or more lies in triangles wider
+/// than a tenth of the scene, across which the light is interpolated between the corners.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoarseObject {
+    pub name: String,
+    /// Share of the object's area in those triangles.
+    pub area_fraction: f32,
+    /// Their longest edge (mm), and the scene's extent (mm).
+    pub longest_mm: f32,
+    pub scene_mm: f32,
+}
+
+/// The objects whose bounce light would be coarse (`CoarseObject`), for a warning.
+pub fn coarse_objects(scene: &Scene) -> Vec<CoarseObject> {
+    let world: Vec<Vec<Vec3>> = scene
+        .objects
+        .iter()
+        .map(|o| o.mesh.positions.iter().map(|p| o.transform.transform_point3(Vec3::from(*p))).collect())
+        .collect();
+    let (lo, hi) = world
+        .iter()
+        .flatten()
+        .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(l, h), p| (l.min(*p), h.max(*p)));
+    let extent = if lo.x.is_finite() { (hi - lo).max_element() } else { return Vec::new() };
+    let mut out = Vec::new();
+    for (o, pos) in scene.objects.iter().zip(&world) {
+        let (mut total, mut coarse, mut longest) = (0.0f32, 0.0f32, 0.0f32);
+        for t in o.mesh.indices.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| pos[i as usize]);
+            let area = 0.5 * (b - a).cross(c - a).length();
+            let edge = a.distance(b).max(b.distance(c)).max(c.distance(a));
+            total += area;
+            if edge > COARSE_EDGE * extent {
+                coarse += area;
+                longest = longest.max(edge);
+            }
+        }
+        if coarse > 0.1 * total {
+            out.push(CoarseObject {
+                name: o.name.clone(),
+                area_fraction: coarse / total,
+                longest_mm: longest,
+                scene_mm: extent,
+            });
+        }
+    }
+    out
 }
 
 /// Direction to the light, its irradiance at normal incidence, and the distance to it (infinite
@@ -788,5 +874,13 @@ intensity = 2.0
         assert_eq!(ir.transmitted_at(p, Vec3::NEG_Y, 0, b, &below), Vec3::ZERO);
         let flat = Interreflection::new(&scene, false, 16, 1);
         assert_eq!(flat.transmitted_at(p, Vec3::NEG_Y, 0, b, &scene.lights), Vec3::ZERO);
+    }
+
+    #[test]
+    fn the_ray_count_follows_the_budget() {
+        assert_eq!(rays_per_vertex(9_279, DEFAULT_RAYS), 144, "the head gets every ray");
+        assert_eq!(rays_per_vertex(100_000, 144), 64, "8e6 / 1e5 = 80: the square below");
+        assert_eq!(rays_per_vertex(10_000_000, 144), 16, "never below 16");
+        assert_eq!(rays_per_vertex(0, 144), 144);
     }
 }
