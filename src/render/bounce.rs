@@ -34,8 +34,10 @@
 //! Checked against closed forms (`tests/interreflection.rs`: a floor beside a lit wall, by the
 //! wall's form factor, within 2 %) and the path tracer: on two skin balls 6 mm apart the light
 //! that re-enters (`tools/reference.py` with and without `--no-reentry`) is 1.75 / 1.0 / 0.75 %
-//! of the image, and this gives 1.65 / 1.1 / 0.94 %. On the head it gives about half the path
-//! tracer's (skin front-lit 2.0 / 1.3 / 1.0 % against 3.9 / 2.4 / 1.9 %, in every n.v and n.l
+//! of the image, and this gives 1.65 / 1.1 / 0.94 %. Within one object it gives less: on a
+//! torus lighting itself across its hole 1.1 / 0.7 / 0.6 % against 1.7 / 1.1 / 0.9 %, and on
+//! the head about half the path tracer's (skin front-lit 2.1 / 1.3 / 1.0 % against
+//! 4.0 / 2.5 / 1.9 %, in every n.v and n.l
 //! bin alike); on back-lit skin green and blue match and red is half, the rest is in the ear.
 //!
 //! What it leaves out: the light varies linearly between vertices (a coarse mesh, a 12-triangle
