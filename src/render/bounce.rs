@@ -27,9 +27,10 @@
 //!   surface locally: `rho E shape(n.v) / pi` (`glsl/surface.frag`). The bounce light is smooth
 //!   over the profile's width, so its scattering is not blurred again.
 //!
-//! - The light the boundary reflects (`s F(n.l)`) is a source too, as if diffusely; at the
-//!   receiver the boundary reflects `s F(n.v)` of the bounce light towards the viewer, as if it
-//!   came evenly from the hemisphere.
+//! - The light the boundary reflects (`s F(n.l)`) is a source too: it goes where the mirror
+//!   ray lands (the lobe of GGX alpha 0.05 is a few degrees wide), spread under the surface
+//!   there. At the receiver the boundary reflects `s F(n.v)` of the bounce light towards the
+//!   viewer, as if it came evenly from the hemisphere.
 //!
 //! Checked against closed forms (`tests/interreflection.rs`: a floor beside a lit wall, by the
 //! wall's form factor, within 2 %) and the path tracer: on two skin balls 6 mm apart the light
@@ -153,6 +154,8 @@ pub struct Interreflection {
     nrm: Vec<Vec3>,
     /// Exitance per unit of entered irradiance.
     rho: Vec<Vec3>,
+    /// Each vertex's share of its object's area (mm^2): a third of each triangle's around it.
+    area: Vec<f32>,
     /// The albedo tint (and texture) at each vertex, for the light through thin parts.
     tint: Vec<Vec3>,
     /// Each vertex's object (draw).
@@ -286,6 +289,14 @@ impl Interreflection {
             }
         }
         let (scatter_start, scatter_cols, scatter_weights) = scattering(scene, subsurface, &vertex_first, &pos);
+        let mut area = vec![0.0f32; pos.len()];
+        for g in &tri_vertices {
+            let [a, b, c] = g.map(|i| pos[i as usize]);
+            let third = (b - a).cross(c - a).length() / 6.0;
+            for v in g {
+                area[*v as usize] += third;
+            }
+        }
         let extent = if lo.x.is_finite() { (hi - lo).max_element() } else { 1.0 };
         let eps = (extent * 1e-5).max(1e-4);
         let bvh = build_bvh2_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default());
@@ -363,6 +374,7 @@ impl Interreflection {
             pos,
             nrm,
             rho,
+            area,
             tint,
             vertex_draw,
             translucency,
@@ -398,6 +410,53 @@ impl Interreflection {
             .map(|i| {
                 let (a, b) = (self.row_start[i] as usize, self.row_start[i + 1] as usize);
                 (a..b).map(|k| m[self.cols[k] as usize] * self.weights[k]).sum()
+            })
+            .collect()
+    }
+
+    /// The direct light the boundary reflects at each vertex, sent along the mirror direction
+    /// (the lobe of GGX alpha 0.05 is a few degrees wide): the power `s F(n.l) E n.l A_j`, given
+    /// to the three vertices of the triangle the mirror ray meets, by barycentric coordinates.
+    fn mirror_deposits(&self, lights: &[Light]) -> Vec<(u32, Vec3)> {
+        (0..self.pos.len())
+            .into_par_iter()
+            .flat_map_iter(|j| {
+                let (p, n) = (self.pos[j], self.nrm[j]);
+                let mut out = Vec::new();
+                for l in lights {
+                    let (to_light, irr, dist) = light_at(l, p);
+                    let c = n.dot(to_light);
+                    if c <= 0.0 || irr == Vec3::ZERO || self.boundary[j].spec <= 0.0 {
+                        continue;
+                    }
+                    if l.cast_shadows && self.occluded(p + n * self.eps, to_light, dist) {
+                        continue;
+                    }
+                    let power = irr * (c * (1.0 - self.boundary[j].entry(c)) * self.area[j]);
+                    let r = (2.0 * c * n - to_light).normalize();
+                    let origin = p + n * self.eps;
+                    let ray = Ray::new(v3a(origin), v3a(r), self.eps, f32::INFINITY);
+                    let mut hit = RayHit::none();
+                    if !self.bvh.ray_traverse(ray, &mut hit, |rr, id| {
+                        self.tris[self.bvh.primitive_indices[id] as usize].intersect(rr)
+                    }) {
+                        continue;
+                    }
+                    let f = self.bvh.primitive_indices[hit.primitive_id as usize] as usize;
+                    let g = self.tri_vertices[f];
+                    let bc = barycentrics(&self.tris[f], origin, r, hit.t);
+                    let nh = (self.nrm[g[0] as usize] * bc[0]
+                        + self.nrm[g[1] as usize] * bc[1]
+                        + self.nrm[g[2] as usize] * bc[2])
+                        .normalize_or_zero();
+                    if nh.dot(r) >= 0.0 {
+                        continue;
+                    }
+                    for (v, w) in g.iter().zip(bc) {
+                        out.push((*v, power * w));
+                    }
+                }
+                out
             })
             .collect()
     }
@@ -478,12 +537,11 @@ impl Interreflection {
 
     /// The bounce irradiance at every vertex (mm, the lights' units), in scene order.
     pub fn vertex_irradiance(&self, lights: &[Light]) -> Vec<Vec3> {
-        let (entered, reflected): (Vec<Vec3>, Vec<Vec3>) = (0..self.pos.len())
+        let entered: Vec<Vec3> = (0..self.pos.len())
             .into_par_iter()
             .map(|j| {
                 let (p, n) = (self.pos[j], self.nrm[j]);
                 let mut e = Vec3::ZERO;
-                let mut reflected = Vec3::ZERO;
                 for l in lights {
                     let (to_light, irr, dist) = light_at(l, p);
                     let c = n.dot(to_light);
@@ -493,19 +551,30 @@ impl Interreflection {
                     if l.cast_shadows && self.occluded(p + n * self.eps, to_light, dist) {
                         continue;
                     }
-                    let t = self.boundary[j].entry(c);
-                    e += irr * c * t;
-                    reflected += irr * c * (1.0 - t);
+                    e += irr * c * self.boundary[j].entry(c);
                 }
-                (self.rho[j] * e, reflected)
+                self.rho[j] * e
             })
-            .unzip();
-        // The exitance: the entered light scattered under the surface, plus what the boundary
-        // reflected (as if diffusely).
+            .collect();
+        // The exitance: the entered light scattered under the surface, plus what came through
+        // thin parts.
         let through: Vec<Vec3> = (0..self.pos.len()).into_par_iter().map(|j| self.transmitted(j, lights)).collect();
-        let m: Vec<Vec3> =
-            self.scatter(&entered).into_iter().zip(reflected).zip(through).map(|((a, b), c)| a + b + c).collect();
+        let m: Vec<Vec3> = self.scatter(&entered).into_iter().zip(through).map(|(a, c)| a + c).collect();
         let mut bounce = self.transfer(&m);
+        // The light the boundary reflects, where its mirror rays land, as irradiance: spread
+        // under the surface there like any entering light (one mirror ray per vertex would
+        // otherwise show as blotches).
+        let mut mirrored = vec![Vec3::ZERO; self.pos.len()];
+        for (v, power) in self.mirror_deposits(lights) {
+            mirrored[v as usize] += power;
+        }
+        for (e, a) in mirrored.iter_mut().zip(&self.area) {
+            *e /= a.max(1e-12);
+        }
+        let mirrored = self.scatter(&mirrored);
+        for (b, e) in bounce.iter_mut().zip(&mirrored) {
+            *b += *e;
+        }
         let mut total = bounce.clone();
         for _ in 1..self.bounces.max(1) {
             let m2: Vec<Vec3> =
@@ -884,5 +953,62 @@ intensity = 2.0
         assert_eq!(rays_per_vertex(100_000, 144), 64, "8e6 / 1e5 = 80: the square below");
         assert_eq!(rays_per_vertex(10_000_000, 144), 16, "never below 16");
         assert_eq!(rays_per_vertex(0, 144), 144);
+    }
+
+    #[test]
+    fn a_glossy_floor_sends_its_reflection_to_the_ceiling() {
+        // A black glossy floor (no diffuse light, the boundary's reflection only) under a
+        // black ceiling 30 mm above, lit at 45 degrees (shadows off, so the ceiling does not
+        // shade the floor): the ceiling's underside gets what the floor reflects, F(cos 45) E
+        // cos 45 per unit area, shifted along the mirror direction.
+        let text = r#"
+[camera]
+position = [0.0, 15.0, 300.0]
+target = [0.0, 15.0, 0.0]
+fov_y = 30.0
+[[material]]
+name = "glossy"
+diffuse = [0.0, 0.0, 0.0]
+specular = 1.0
+eta = 1.5
+[[object]]
+name = "floor"
+shape = { type = "plane", size_x = 200.0, size_z = 200.0, segments = 20 }
+material = "glossy"
+[[object]]
+name = "ceiling"
+shape = { type = "plane", size_x = 200.0, size_z = 200.0, segments = 20 }
+material = "glossy"
+rotate_deg = [180.0, 0.0, 0.0]
+translate = [0.0, 30.0, 0.0]
+[[light]]
+type = "directional"
+direction = [0.70710678, -0.70710678, 0.0]
+intensity = 2.0
+cast_shadows = false
+"#;
+        let scene = Scene::from_toml_str(text, std::path::Path::new("mirror.toml"), &LoadOptions::default()).unwrap();
+        let ir = Interreflection::new(&scene, false, 16, 1);
+        let e = ir.vertex_irradiance(&scene.lights);
+        let c = std::f32::consts::FRAC_1_SQRT_2;
+        let want = 2.0 * c * fresnel::dielectric(c as f64, 1.0, 1.5) as f32;
+        let first = ir.vertex_first[1];
+        let mut checked = 0;
+        for k in 0..scene.objects[1].mesh.vertex_count() {
+            let p = ir.pos[first + k];
+            // Away from the edges, where every vertex has a full share of area and of mirror rays.
+            if p.x.abs() > 50.0 || p.z.abs() > 50.0 {
+                continue;
+            }
+            let got = e[first + k];
+            // The mirror rays of the 10 mm grid land on the ceiling's vertices 30 mm along
+            // (45 degrees, 30 mm up), each on one: exact up to float rounding.
+            assert!(
+                ((got - Vec3::splat(want)) / want).abs().max_element() < 1e-3,
+                "ceiling at {p}: {got} against {want}"
+            );
+            checked += 1;
+        }
+        assert!(checked >= 50, "{checked} ceiling vertices");
     }
 }
