@@ -34,17 +34,18 @@
 //!
 //! Checked against closed forms (`tests/interreflection.rs`: a floor beside a lit wall, by the
 //! wall's form factor, within 2 %) and the path tracer: on two skin balls 6 mm apart the light
-//! that re-enters (`tools/reference.py` with and without `--no-reentry`) is 1.75 / 1.0 / 0.75 %
-//! of the image, and this gives 1.65 / 1.1 / 0.94 %. Within one object it gives less: on a
-//! torus lighting itself across its hole 1.1 / 0.7 / 0.6 % against 1.7 / 1.1 / 0.9 %, and on
-//! the head about half the path tracer's (skin front-lit 2.1 / 1.3 / 1.0 % against
-//! 4.0 / 2.5 / 1.9 %, in every n.v and n.l
-//! bin alike); on back-lit skin green and blue match and red is half, the rest is in the ear.
+//! that re-enters (`tools/reference.py` with and without `--no-reentry`) is 1.7 / 1.0 / 0.7 %
+//! of the image, and this gives 1.7 / 1.2 / 1.1 %. Within one object it gives less: on a torus
+//! lighting itself across its hole 1.3 / 0.9 / 0.8 % against 1.7 / 1.1 / 0.9 %, on the
+//! front-lit head 2.6 / 1.9 / 1.7 % against 4.0 / 2.5 / 1.9 %; on back-lit skin green and blue
+//! match and two thirds of red's, the rest is in the ear (README, "Light that meets the surface
+//! twice").
 //!
 //! What it leaves out: the light varies linearly between vertices (a coarse mesh, a 12-triangle
-//! box, gets coarse bounce light), and the specular terms have no direction. The ear's folds
-//! get a third of the light that crosses them (the light through a thin part is what the
-//! translucency term gives, itself about half the path tracer's in the ear).
+//! box, gets coarse bounce light), and the receiver's reflection of the bounce light has no
+//! direction. The ear's folds get half of the red light that crosses them (the light through a
+//! thin part is what the translucency term gives, itself about half the path tracer's in the
+//! ear).
 
 use std::time::Duration;
 
