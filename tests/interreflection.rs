@@ -131,3 +131,40 @@ fn a_floor_beside_a_lit_wall_gets_the_walls_light_by_its_form_factor() {
         );
     }
 }
+
+/// The bounce light follows `set_lights`: after the wall's light is turned up, two frames (one
+/// per frame slot, each with its own copy of the bounce buffer) equal a renderer made with the
+/// brighter light; turned back, they equal the first render again.
+#[test]
+fn the_bounce_light_follows_moved_lights_in_every_frame_slot() {
+    let ctx = common::validated_context();
+    let log = ctx.validation_log();
+    let scene = scene(true);
+    let o = RenderOptions { technique: Technique::Baseline, ..RenderOptions::for_scene(&scene) };
+    let mut live = lucent::render::Renderer::new(&ctx, &scene, o.clone()).unwrap();
+    let first = live.render().unwrap();
+    let mut brighter = scene.lights.clone();
+    brighter[0].intensity *= 2.0;
+    live.set_lights(&brighter).unwrap();
+    let mut fresh_scene = scene.clone();
+    fresh_scene.lights = brighter.clone();
+    let expected = lucent::render::Renderer::new(&ctx, &fresh_scene, o).unwrap().render().unwrap();
+    let x = 30.0;
+    let (a, b) = (floor_radiance(&scene, &first.hdr_rgba32f, x), floor_radiance(&scene, &expected.hdr_rgba32f, x));
+    assert!((b - 2.0 * a).abs().max_element() < 1e-3 * b.max_element(), "twice the light: {a} -> {b}");
+    for slot in 0..2 {
+        let after = live.render().unwrap();
+        assert!(
+            after.hdr_rgba32f == expected.hdr_rgba32f,
+            "frame {slot} after set_lights differs from a fresh renderer"
+        );
+    }
+    live.set_lights(&scene.lights).unwrap();
+    for slot in 0..2 {
+        assert!(live.render().unwrap().hdr_rgba32f == first.hdr_rgba32f, "frame {slot} after setting the lights back");
+    }
+    drop(live);
+    drop(ctx);
+    let msgs = log.messages();
+    assert!(msgs.is_empty(), "{} validation message(s):\n{}", msgs.len(), msgs.join("\n"));
+}

@@ -58,7 +58,7 @@ use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 use rayon::prelude::*;
 
-use crate::profiles::fresnel;
+use crate::profiles::{fresnel, translucency};
 use crate::scene::{Light, LightKind, Material, Scene};
 
 /// Rays per vertex for the transfer, in 12 x 12 strata of the cosine-weighted hemisphere (a
@@ -117,6 +117,20 @@ impl BounceLayout {
         BounceLayout { first, count, len: at.max(ALIGN_VERTICES) }
     }
 
+    /// Per-vertex values of every draw, in scene order (as `Interreflection::vertex_irradiance`
+    /// gives them), in the buffer's layout: a vec4 per vertex, alpha unused.
+    pub fn pack(&self, per_vertex: &[Vec3]) -> Vec<[f32; 4]> {
+        let mut out = vec![[0.0f32; 4]; self.len];
+        let mut at = 0;
+        for (first, count) in self.first.iter().zip(&self.count) {
+            for (o, v) in out[*first..*first + count].iter_mut().zip(&per_vertex[at..at + count]) {
+                *o = [v.x, v.y, v.z, 0.0];
+            }
+            at += count;
+        }
+        out
+    }
+
     /// Byte offset and size of draw `d`'s range.
     pub fn range(&self, d: usize) -> (u64, u64) {
         let size = self.count[d].div_ceil(ALIGN_VERTICES).max(1) * ALIGN_VERTICES;
@@ -148,9 +162,6 @@ impl Boundary {
 }
 
 pub struct Interreflection {
-    layout: BounceLayout,
-    /// Global vertex index of each draw's first vertex (draw-major, no padding).
-    vertex_first: Vec<usize>,
     pos: Vec<Vec3>,
     nrm: Vec<Vec3>,
     /// Exitance per unit of entered irradiance.
@@ -165,23 +176,87 @@ pub struct Interreflection {
     /// technique (`Translucency`).
     translucency: Vec<Option<Translucency>>,
     boundary: Vec<Boundary>,
-    /// Scattering under the surface of subsurface materials, one row per vertex (compressed
-    /// sparse rows; a vertex outside them has no row entries and keeps its own exitance):
-    /// the exitance at vertex j from the light that entered at vertex k, per channel.
-    scatter_start: Vec<u32>,
-    scatter_cols: Vec<u32>,
-    scatter_weights: Vec<Vec3>,
-    /// The transfer, one row per receiving vertex (compressed sparse rows).
-    row_start: Vec<u32>,
+    /// Scattering under the surface of subsurface materials, one row per vertex: the exitance
+    /// at vertex j from the light that entered at vertex k, per channel. A vertex outside them
+    /// has an empty row and keeps its own exitance.
+    scattering: Sparse<Vec3>,
+    /// The transfer, one row per receiving vertex.
+    transfer: Sparse<f32>,
+    rays: Rays,
+    bounces: u32,
+}
+
+/// A sparse matrix in compressed rows.
+struct Sparse<W> {
+    start: Vec<u32>,
     cols: Vec<u32>,
-    weights: Vec<f32>,
+    weights: Vec<W>,
+}
+
+impl<W: Copy> Sparse<W> {
+    fn from_rows(rows: Vec<Vec<(u32, W)>>) -> Sparse<W> {
+        let mut start = Vec::with_capacity(rows.len() + 1);
+        let (mut cols, mut weights) = (Vec::new(), Vec::new());
+        start.push(0u32);
+        for r in rows {
+            for (c, w) in r {
+                cols.push(c);
+                weights.push(w);
+            }
+            start.push(cols.len() as u32);
+        }
+        Sparse { start, cols, weights }
+    }
+
+    /// Row i's (column, weight) entries.
+    fn row(&self, i: usize) -> impl Iterator<Item = (usize, W)> + '_ {
+        let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
+        (a..b).map(|k| (self.cols[k] as usize, self.weights[k]))
+    }
+}
+
+/// The scene's triangles in a BVH, for the transfer's, the shadows' and the back points' rays.
+struct Rays {
     tris: Vec<Triangle>,
     /// Each triangle's global vertex indices.
     tri_vertices: Vec<[u32; 3]>,
     bvh: Bvh2,
     /// Ray offset from a surface (mm), against self-intersection.
     eps: f32,
-    bounces: u32,
+}
+
+/// Where a ray first meets a triangle.
+struct Hit {
+    t: f32,
+    /// The triangle's global vertex indices and the hit's barycentric coordinates.
+    vertices: [u32; 3],
+    bc: [f32; 3],
+    /// The interpolated vertex normal there.
+    normal: Vec3,
+}
+
+impl Rays {
+    fn closest(&self, origin: Vec3, dir: Vec3, t_max: f32, nrm: &[Vec3]) -> Option<Hit> {
+        let ray = Ray::new(v3a(origin), v3a(dir), self.eps, t_max);
+        let mut hit = RayHit::none();
+        if !self
+            .bvh
+            .ray_traverse(ray, &mut hit, |r, id| self.tris[self.bvh.primitive_indices[id] as usize].intersect(r))
+        {
+            return None;
+        }
+        let f = self.bvh.primitive_indices[hit.primitive_id as usize] as usize;
+        let vertices = self.tri_vertices[f];
+        let bc = barycentrics(&self.tris[f], origin, dir, hit.t);
+        let normal = vertices.iter().zip(bc).map(|(v, w)| nrm[*v as usize] * w).sum::<Vec3>().normalize_or_zero();
+        Some(Hit { t: hit.t, vertices, bc, normal })
+    }
+
+    fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+        let ray = Ray::new(v3a(origin), v3a(dir), self.eps, t_max);
+        let mut hit = RayHit::none();
+        self.bvh.ray_traverse(ray, &mut hit, |r, id| self.tris[self.bvh.primitive_indices[id] as usize].intersect(r))
+    }
 }
 
 fn v3a(v: Vec3) -> Vec3A {
@@ -224,14 +299,6 @@ fn jitter(h: u32, k: u32) -> (f32, f32) {
     (next(), next())
 }
 
-/// An orthonormal basis (t, b) around the unit vector n (Duff et al. 2017).
-fn basis(n: Vec3) -> (Vec3, Vec3) {
-    let s = if n.z >= 0.0 { 1.0 } else { -1.0 };
-    let a = -1.0 / (s + n.z);
-    let b = n.x * n.y * a;
-    (Vec3::new(1.0 + s * n.x * n.x * a, s * b, -s * n.x), Vec3::new(b, s + n.y * n.y * a, -n.y))
-}
-
 /// Barycentric coordinates (of v0, v1, v2) of the point where the ray meets the triangle's plane.
 fn barycentrics(t: &Triangle, origin: Vec3, dir: Vec3, dist: f32) -> [f32; 3] {
     let p = origin + dir * dist;
@@ -252,7 +319,6 @@ impl Interreflection {
     /// The transfer of `scene`'s geometry. `subsurface`: whether the active technique scatters
     /// light under the surface of materials with Gaussians (every technique but the baseline).
     pub fn new(scene: &Scene, subsurface: bool, rays: u32, bounces: u32) -> Interreflection {
-        let layout = BounceLayout::of(scene);
         let mut vertex_first = Vec::new();
         let (mut pos, mut nrm, mut rho, mut boundary) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let (mut tint, mut vertex_draw, mut translucency) = (Vec::new(), Vec::new(), Vec::new());
@@ -289,7 +355,6 @@ impl Interreflection {
                 tri_vertices.push(g);
             }
         }
-        let (scatter_start, scatter_cols, scatter_weights) = scattering(scene, subsurface, &vertex_first, &pos);
         let mut area = vec![0.0f32; pos.len()];
         for g in &tri_vertices {
             let [a, b, c] = g.map(|i| pos[i as usize]);
@@ -298,9 +363,11 @@ impl Interreflection {
                 area[*v as usize] += third;
             }
         }
+        let scattering = scattering(scene, subsurface, &vertex_first, &pos, &area);
         let extent = if lo.x.is_finite() { (hi - lo).max_element() } else { 1.0 };
         let eps = (extent * 1e-5).max(1e-4);
         let bvh = build_bvh2_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default());
+        let rays_bvh = Rays { tris, tri_vertices, bvh, eps };
         let n_rays = rays_per_vertex(pos.len(), (rays.max(1) as f32).sqrt().ceil().powi(2) as u32);
         if n_rays < rays {
             log::warn!(
@@ -317,7 +384,7 @@ impl Interreflection {
                 if n == Vec3::ZERO {
                     return Vec::new();
                 }
-                let (t, b) = basis(n);
+                let (t, b) = n.any_orthonormal_pair();
                 let h = position_hash(p);
                 let origin = p + n * eps;
                 let mut row: Vec<(u32, f32)> = Vec::new();
@@ -328,23 +395,16 @@ impl Interreflection {
                     let r = u1.sqrt();
                     let phi = std::f32::consts::TAU * u2;
                     let dir = (t * (r * phi.cos()) + b * (r * phi.sin()) + n * (1.0 - u1).max(0.0).sqrt()).normalize();
-                    let ray = Ray::new(v3a(origin), v3a(dir), eps, f32::INFINITY);
-                    let mut hit = RayHit::none();
-                    if !bvh.ray_traverse(ray, &mut hit, |r, id| tris[bvh.primitive_indices[id] as usize].intersect(r)) {
+                    let Some(hit) = rays_bvh.closest(origin, dir, f32::INFINITY, &nrm) else {
                         continue;
-                    }
-                    let f = bvh.primitive_indices[hit.primitive_id as usize] as usize;
-                    let g = tri_vertices[f];
-                    let bc = barycentrics(&tris[f], origin, dir, hit.t);
-                    let nh = (nrm[g[0] as usize] * bc[0] + nrm[g[1] as usize] * bc[1] + nrm[g[2] as usize] * bc[2])
-                        .normalize_or_zero();
-                    let c = -nh.dot(dir);
+                    };
+                    let c = -hit.normal.dot(dir);
                     if c <= 0.0 {
                         continue; // the back of a surface (inside an open mesh): it sends no light here
                     }
-                    let src = boundary[g[0] as usize];
+                    let src = boundary[hit.vertices[0] as usize];
                     let shape = src.entry(c) / src.diffuse_entry.max(1e-4);
-                    for (v, w) in g.iter().zip(bc) {
+                    for (v, w) in hit.vertices.iter().zip(hit.bc) {
                         row.push((*v, w * shape / n_rays as f32));
                     }
                 }
@@ -359,19 +419,7 @@ impl Interreflection {
                 merged
             })
             .collect();
-        let mut row_start = Vec::with_capacity(rows.len() + 1);
-        let (mut cols, mut weights) = (Vec::new(), Vec::new());
-        row_start.push(0u32);
-        for r in rows {
-            for (c, w) in r {
-                cols.push(c);
-                weights.push(w);
-            }
-            row_start.push(cols.len() as u32);
-        }
         Interreflection {
-            layout,
-            vertex_first,
             pos,
             nrm,
             rho,
@@ -379,87 +427,54 @@ impl Interreflection {
             tint,
             vertex_draw,
             translucency,
-            tri_vertices,
             boundary,
-            scatter_start,
-            scatter_cols,
-            scatter_weights,
-            row_start,
-            cols,
-            weights,
-            tris,
-            bvh,
-            eps,
+            scattering,
+            transfer: Sparse::from_rows(rows),
+            rays: rays_bvh,
             bounces,
         }
     }
 
-    pub fn layout(&self) -> &BounceLayout {
-        &self.layout
-    }
-
-    fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
-        let ray = Ray::new(v3a(origin), v3a(dir), self.eps, t_max);
-        let mut hit = RayHit::none();
-        self.bvh.ray_traverse(ray, &mut hit, |r, id| self.tris[self.bvh.primitive_indices[id] as usize].intersect(r))
-    }
-
     /// `sum_j W_ij m_j` for every vertex i.
     fn transfer(&self, m: &[Vec3]) -> Vec<Vec3> {
-        (0..self.pos.len())
-            .into_par_iter()
-            .map(|i| {
-                let (a, b) = (self.row_start[i] as usize, self.row_start[i + 1] as usize);
-                (a..b).map(|k| m[self.cols[k] as usize] * self.weights[k]).sum()
-            })
-            .collect()
+        (0..self.pos.len()).into_par_iter().map(|i| self.transfer.row(i).map(|(k, w)| m[k] * w).sum()).collect()
     }
 
-    /// The direct light the boundary reflects at each vertex, sent along the mirror direction
-    /// (the lobe of GGX alpha 0.05 is a few degrees wide): the power `s F(n.l) E n.l A_j`, given
-    /// to the three vertices of the triangle the mirror ray meets, by barycentric coordinates.
-    fn mirror_deposits(&self, lights: &[Light]) -> Vec<(u32, Vec3)> {
-        (0..self.pos.len())
-            .into_par_iter()
-            .flat_map_iter(|j| {
-                let (p, n) = (self.pos[j], self.nrm[j]);
-                let mut out = Vec::new();
-                for l in lights {
-                    let (to_light, irr, dist) = light_at(l, p);
-                    let c = n.dot(to_light);
-                    if c <= 0.0 || irr == Vec3::ZERO || self.boundary[j].spec <= 0.0 {
-                        continue;
-                    }
-                    if l.cast_shadows && self.occluded(p + n * self.eps, to_light, dist) {
-                        continue;
-                    }
-                    let power = irr * (c * (1.0 - self.boundary[j].entry(c)) * self.area[j]);
-                    let r = (2.0 * c * n - to_light).normalize();
-                    let origin = p + n * self.eps;
-                    let ray = Ray::new(v3a(origin), v3a(r), self.eps, f32::INFINITY);
-                    let mut hit = RayHit::none();
-                    if !self.bvh.ray_traverse(ray, &mut hit, |rr, id| {
-                        self.tris[self.bvh.primitive_indices[id] as usize].intersect(rr)
-                    }) {
-                        continue;
-                    }
-                    let f = self.bvh.primitive_indices[hit.primitive_id as usize] as usize;
-                    let g = self.tri_vertices[f];
-                    let bc = barycentrics(&self.tris[f], origin, r, hit.t);
-                    let nh = (self.nrm[g[0] as usize] * bc[0]
-                        + self.nrm[g[1] as usize] * bc[1]
-                        + self.nrm[g[2] as usize] * bc[2])
-                        .normalize_or_zero();
-                    if nh.dot(r) >= 0.0 {
-                        continue;
-                    }
-                    for (v, w) in g.iter().zip(bc) {
-                        out.push((*v, power * w));
-                    }
-                }
-                out
-            })
-            .collect()
+    /// The direct light at each vertex, one shadow ray per light: what enters (`rho (1 - s F)
+    /// E n.l`), and what the boundary reflects, sent along the mirror direction (the lobe of GGX
+    /// alpha 0.05 is a few degrees wide): the power `s F(n.l) E n.l A_j`, given to the three
+    /// vertices of the triangle the mirror ray meets, by barycentric coordinates.
+    fn direct(&self, j: usize, lights: &[Light]) -> (Vec3, Vec<(u32, Vec3)>) {
+        let (p, n) = (self.pos[j], self.nrm[j]);
+        let b = self.boundary[j];
+        let origin = p + n * self.rays.eps;
+        let mut entered = Vec3::ZERO;
+        let mut mirrored = Vec::new();
+        for l in lights {
+            let (to_light, irr, dist) = light_at(l, p);
+            let c = n.dot(to_light);
+            if c <= 0.0 || irr == Vec3::ZERO {
+                continue;
+            }
+            if l.cast_shadows && self.rays.occluded(origin, to_light, dist) {
+                continue;
+            }
+            let t = b.entry(c);
+            entered += irr * c * t;
+            if b.spec <= 0.0 {
+                continue;
+            }
+            let r = (2.0 * c * n - to_light).normalize();
+            let Some(hit) = self.rays.closest(origin, r, f32::INFINITY, &self.nrm) else {
+                continue;
+            };
+            if hit.normal.dot(r) >= 0.0 {
+                continue;
+            }
+            let power = irr * (c * (1.0 - t) * self.area[j]);
+            mirrored.extend(hit.vertices.iter().zip(hit.bc).map(|(v, w)| (*v, power * w)));
+        }
+        (self.rho[j] * entered, mirrored)
     }
 
     /// The exitance at vertex j of the light that came through the part from its light-facing
@@ -484,38 +499,24 @@ impl Interreflection {
                 continue;
             }
             // The back point: where the ray towards the light leaves the part.
-            let origin = p - n * self.eps;
-            let ray = Ray::new(v3a(origin), v3a(to_light), self.eps, dist);
-            let mut hit = RayHit::none();
-            if !self
-                .bvh
-                .ray_traverse(ray, &mut hit, |r, id| self.tris[self.bvh.primitive_indices[id] as usize].intersect(r))
-            {
+            let origin = p - n * self.rays.eps;
+            let Some(hit) = self.rays.closest(origin, to_light, dist, &self.nrm) else {
                 continue;
-            }
-            let f = self.bvh.primitive_indices[hit.primitive_id as usize] as usize;
-            let g = self.tri_vertices[f];
-            if self.vertex_draw[g[0] as usize] as usize != d {
-                continue;
-            }
-            let bc = barycentrics(&self.tris[f], origin, to_light, hit.t);
-            let nb =
-                (self.nrm[g[0] as usize] * bc[0] + self.nrm[g[1] as usize] * bc[1] + self.nrm[g[2] as usize] * bc[2])
-                    .normalize_or_zero();
+            };
+            let nb = hit.normal;
             let c_back = nb.dot(to_light);
-            if c_back <= 0.0 {
+            if self.vertex_draw[hit.vertices[0] as usize] as usize != d || c_back <= 0.0 {
                 continue;
             }
             let q = origin + to_light * hit.t;
-            if l.cast_shadows && self.occluded(q + nb * self.eps, to_light, dist - hit.t) {
+            if l.cast_shadows && self.rays.occluded(q + nb * self.rays.eps, to_light, dist - hit.t) {
                 continue;
             }
             let m = hit.t;
             // As tsm_back.glsl: the thickness across the part, the fades at grazing back faces.
             let thick = (m * (1.0 + (c_back - 1.0) * (-n.dot(nb)).clamp(0.0, 1.0))).max(tr.d_min);
             let graze = smoothstep(0.05, 0.3, c_back) * smoothstep(0.2, 0.6, m) * away;
-            let t: Vec3 =
-                tr.weights.iter().zip(&tr.variances).map(|(w, v)| *w * (-thick * thick / (2.0 * v)).exp()).sum();
+            let t = translucency::evaluate(&tr.weights, &tr.variances, thick);
             out += irr * c_back * boundary.entry(c_back) * t * graze;
         }
         out
@@ -527,36 +528,19 @@ impl Interreflection {
         (0..self.pos.len())
             .into_par_iter()
             .map(|j| {
-                let (a, b) = (self.scatter_start[j] as usize, self.scatter_start[j + 1] as usize);
-                if a == b {
+                let mut row = self.scattering.row(j).peekable();
+                if row.peek().is_none() {
                     return m[j];
                 }
-                (a..b).map(|k| m[self.scatter_cols[k] as usize] * self.scatter_weights[k]).sum()
+                row.map(|(k, w)| m[k] * w).sum()
             })
             .collect()
     }
 
     /// The bounce irradiance at every vertex (mm, the lights' units), in scene order.
     pub fn vertex_irradiance(&self, lights: &[Light]) -> Vec<Vec3> {
-        let entered: Vec<Vec3> = (0..self.pos.len())
-            .into_par_iter()
-            .map(|j| {
-                let (p, n) = (self.pos[j], self.nrm[j]);
-                let mut e = Vec3::ZERO;
-                for l in lights {
-                    let (to_light, irr, dist) = light_at(l, p);
-                    let c = n.dot(to_light);
-                    if c <= 0.0 || irr == Vec3::ZERO {
-                        continue;
-                    }
-                    if l.cast_shadows && self.occluded(p + n * self.eps, to_light, dist) {
-                        continue;
-                    }
-                    e += irr * c * self.boundary[j].entry(c);
-                }
-                self.rho[j] * e
-            })
-            .collect();
+        let (entered, deposits): (Vec<Vec3>, Vec<Vec<(u32, Vec3)>>) =
+            (0..self.pos.len()).into_par_iter().map(|j| self.direct(j, lights)).unzip();
         // The exitance: the entered light scattered under the surface, plus what came through
         // thin parts.
         let through: Vec<Vec3> = (0..self.pos.len()).into_par_iter().map(|j| self.transmitted(j, lights)).collect();
@@ -566,7 +550,7 @@ impl Interreflection {
         // under the surface there like any entering light (one mirror ray per vertex would
         // otherwise show as blotches).
         let mut mirrored = vec![Vec3::ZERO; self.pos.len()];
-        for (v, power) in self.mirror_deposits(lights) {
+        for (v, power) in deposits.into_iter().flatten() {
             mirrored[v as usize] += power;
         }
         for (e, a) in mirrored.iter_mut().zip(&self.area) {
@@ -587,19 +571,6 @@ impl Interreflection {
         }
         total
     }
-
-    /// `vertex_irradiance` in the GPU buffer's layout (vec4 per vertex, alpha unused).
-    pub fn gpu_data(&self, lights: &[Light]) -> Vec<[f32; 4]> {
-        let e = self.vertex_irradiance(lights);
-        let mut out = vec![[0.0f32; 4]; self.layout.len];
-        for (d, first) in self.vertex_first.iter().enumerate() {
-            for k in 0..self.layout.count[d] {
-                let v = e[first + k];
-                out[self.layout.first[d] + k] = [v.x, v.y, v.z, 0.0];
-            }
-        }
-        out
-    }
 }
 
 /// Scattering under the surface between the vertices of each subsurface object (compressed
@@ -607,12 +578,7 @@ impl Interreflection {
 /// the widest Gaussian by the profile R(|p_j - p_k|) times their area, normalised so that all
 /// of it leaves again (the reflectance is in rho); straight-line distances stand in for those
 /// along the surface. Empty rows for every other vertex.
-fn scattering(
-    scene: &Scene,
-    subsurface: bool,
-    vertex_first: &[usize],
-    pos: &[Vec3],
-) -> (Vec<u32>, Vec<u32>, Vec<Vec3>) {
+fn scattering(scene: &Scene, subsurface: bool, vertex_first: &[usize], pos: &[Vec3], area: &[f32]) -> Sparse<Vec3> {
     use std::collections::HashMap;
     let n = pos.len();
     let mut rows: Vec<Vec<(u32, Vec3)>> = vec![Vec::new(); n];
@@ -622,14 +588,7 @@ fn scattering(
         };
         let first = vertex_first[d];
         let count = o.mesh.vertex_count();
-        let mut area = vec![0.0f32; count];
-        for t in o.mesh.indices.chunks_exact(3) {
-            let (a, b, c) = (pos[first + t[0] as usize], pos[first + t[1] as usize], pos[first + t[2] as usize]);
-            let third = (b - a).cross(c - a).length() / 6.0;
-            for v in t {
-                area[*v as usize] += third;
-            }
-        }
+        let area = &area[first..first + count];
         let v_max = g.iter().map(|g| g.variance).fold(0.0f32, f32::max).max(1e-8);
         let reach = 3.0 * v_max.sqrt();
         let total_area: f32 = area.iter().sum();
@@ -695,17 +654,7 @@ fn scattering(
             }
         }
     }
-    let mut start = Vec::with_capacity(n + 1);
-    let (mut cols, mut weights) = (Vec::new(), Vec::new());
-    start.push(0u32);
-    for r in rows {
-        for (c, w) in r {
-            cols.push(c);
-            weights.push(w);
-        }
-        start.push(cols.len() as u32);
-    }
-    (start, cols, weights)
+    Sparse::from_rows(rows)
 }
 
 /// The translucency weights of a subsurface object (`render::subsurface::translucency_weights`).
@@ -719,13 +668,10 @@ struct Translucency {
 impl Translucency {
     fn of(m: &Material, subsurface: bool) -> Option<Translucency> {
         let g = m.sog.as_ref().filter(|_| subsurface)?;
-        let phys = m.physical();
-        let d_min =
-            if phys.validate().is_ok() { crate::profiles::translucency::min_valid_thickness(&phys) } else { 0.0 };
         Some(Translucency {
             weights: super::subsurface::translucency_weights(m, g),
             variances: g.iter().map(|g| g.variance).collect(),
-            d_min,
+            d_min: super::subsurface::translucency_min_thickness(m),
         })
     }
 }
@@ -993,7 +939,7 @@ cast_shadows = false
         let e = ir.vertex_irradiance(&scene.lights);
         let c = std::f32::consts::FRAC_1_SQRT_2;
         let want = 2.0 * c * fresnel::dielectric(c as f64, 1.0, 1.5) as f32;
-        let first = ir.vertex_first[1];
+        let first = scene.objects[0].mesh.vertex_count();
         let mut checked = 0;
         for k in 0..scene.objects[1].mesh.vertex_count() {
             let p = ir.pos[first + k];

@@ -27,8 +27,11 @@ pub struct FrameSlot {
     pub frame: Frame,
     pub uniforms: Buffer,
     /// Each vertex's bounce irradiance (`render::bounce`, one vec4 per vertex in the layout of
-    /// `GpuScene::bounce_layout`; zeros without interreflection), written by the host each frame.
+    /// `GpuScene::bounce_layout`; zeros without interreflection), written by the host when it
+    /// changed (`write_bounce`).
     pub bounce: Buffer,
+    /// Which of the renderer's bounce results `bounce` holds (0: none yet).
+    bounce_generation: u64,
 }
 
 impl FrameSlot {
@@ -42,6 +45,7 @@ impl FrameSlot {
                 MemoryLocation::CpuToGpu,
                 &format!("frame{index}.bounce"),
             )?,
+            bounce_generation: 0,
             frame: Frame::new(ctx, &format!("frame{index}"))?,
             uniforms: Buffer::new(
                 ctx,
@@ -51,6 +55,17 @@ impl FrameSlot {
                 &format!("frame{index}.uniforms"),
             )?,
         })
+    }
+
+    /// Copies the renderer's bounce irradiance (result number `generation`, counting from 1)
+    /// into this slot's buffer unless it holds it already: it changes only with the lights.
+    /// The slot's frame must have finished.
+    pub fn write_bounce(&mut self, data: &[[f32; 4]], generation: u64) -> VkResult<()> {
+        if self.bounce_generation != generation {
+            self.bounce.write(0, bytemuck::cast_slice(data))?;
+            self.bounce_generation = generation;
+        }
+        Ok(())
     }
 }
 

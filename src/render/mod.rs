@@ -242,8 +242,10 @@ pub struct Renderer {
     /// The transfer of light between surfaces, where the scene asks for it.
     interreflection: Option<Interreflection>,
     /// Each vertex's bounce irradiance for the current lights (zeros without interreflection),
-    /// copied into every frame's bounce buffer.
+    /// in the bounce buffers' layout, and which result it is (the frame slots copy it when
+    /// theirs is older).
     bounce: Vec<[f32; 4]>,
+    bounce_generation: u64,
     ctx: Arc<Context>,
 }
 
@@ -278,13 +280,14 @@ impl Renderer {
             Interreflection::new(scene, options.technique != Technique::Baseline, DEFAULT_RAYS, DEFAULT_BOUNCES)
         });
         let bounce = match &interreflection {
-            Some(i) => i.gpu_data(&scene.lights),
+            Some(i) => gpu.bounce_layout.pack(&i.vertex_irradiance(&scene.lights)),
             None => vec![[0.0; 4]; gpu.bounce_layout.len],
         };
         let mut r = Renderer {
             frames,
             interreflection,
             bounce,
+            bounce_generation: 1,
             next_slot: 0,
             runner: PassRunner::new(),
             technique,
@@ -320,7 +323,7 @@ impl Renderer {
         let slot = &mut self.frames[0];
         let uniforms = frame_uniforms(&self.camera, &self.options, &self.lighting, t.as_ref());
         slot.uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
-        slot.bounce.write(0, bytemuck::cast_slice(&self.bounce))?;
+        slot.write_bounce(&self.bounce, self.bounce_generation)?;
         let mut rec = slot.frame.record()?;
         let shading = ShadingInputs {
             scene: &self.scene,
@@ -445,7 +448,7 @@ impl Renderer {
             None => frame_uniforms_baseline(&self.camera, &self.options, &self.lighting),
         };
         self.frames[index].uniforms.write(0, bytemuck::bytes_of(&uniforms))?;
-        self.frames[index].bounce.write(0, bytemuck::cast_slice(&self.bounce))?;
+        self.frames[index].write_bounce(&self.bounce, self.bounce_generation)?;
         if target.acquired {
             match &target.output {
                 // SWAPCHAIN_WAIT_STAGE (TRANSFER) is ALL_TRANSFER in synchronization2.
@@ -550,7 +553,8 @@ impl Renderer {
         self.lighting.set_lights(lights)?;
         self.reuse.valid = false;
         if let Some(i) = &self.interreflection {
-            self.bounce = i.gpu_data(lights);
+            self.bounce = self.scene.bounce_layout.pack(&i.vertex_irradiance(lights));
+            self.bounce_generation += 1;
         }
         if let Some(t) = &mut self.technique {
             t.set_lights(lights);

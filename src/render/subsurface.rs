@@ -116,9 +116,7 @@ impl Subsurface {
             material.albedo
         };
         let transmit = translucency_weights(material, &g);
-        let phys = material.physical();
-        let d_min =
-            if phys.validate().is_ok() { crate::profiles::translucency::min_valid_thickness(&phys) } else { 0.0 };
+        let d_min = translucency_min_thickness(material);
         let uniforms = Buffer::new(
             ctx,
             std::mem::size_of::<TsdUniforms>() as u64,
@@ -188,6 +186,18 @@ pub fn subsurface_objects(scene: &Scene, technique: &str) -> Vec<(usize, Vec<Gau
         log::warn!("--technique {technique}: no material names `gaussians`, so every object uses the baseline shading");
     }
     v
+}
+
+/// The thinnest thickness (mm) the translucency weights are fitted for, below which the shaders
+/// do not extrapolate them (`profiles::translucency::min_valid_thickness`; 0 for a material
+/// whose coefficients are not valid, which gets no weights).
+pub fn translucency_min_thickness(material: &Material) -> f32 {
+    let phys = material.physical();
+    if phys.validate().is_ok() {
+        crate::profiles::translucency::min_valid_thickness(&phys)
+    } else {
+        0.0
+    }
 }
 
 /// Translucency weights for a Gaussian set (see `profiles::translucency`): fitted so that light
