@@ -1,5 +1,6 @@
 # Usage: .venv/bin/python tools/analysis/layer_ratio.py REPORT tsd-tsm,tsm layers.npz
-# Each technique's ratio to the reference by layer class and first-layer thickness (layers.py).
+# Each technique's ratio to the reference by layer class and first-layer thickness (layers.py),
+# per channel and over the channels' energy together.
 import sys, mitsuba as mi, numpy as np; mi.set_variant('scalar_rgb')
 d = sys.argv[1]; techs = sys.argv[2].split(',')
 z = np.load(sys.argv[3]); cls, first, ss = z['cls'], z['first'], int(z['ss'])
@@ -22,4 +23,6 @@ for t in techs:
         w = m.sum()
         if w < 1: continue
         r = (a * m[..., None]).sum((0, 1)) / (ref * m[..., None]).sum((0, 1))
-        print(f'  {g:22s} {w:7.1f} px  {r.round(3)}')
+        # and over the three channels' energy together (the README's figures)
+        rall = (a * m[..., None]).sum() / (ref * m[..., None]).sum()
+        print(f'  {g:22s} {w:7.1f} px  {r.round(3)}  all {rall:.3f}')
