@@ -301,9 +301,9 @@ fn fitter_fits_better_dipole_of_marble_and_skin1() {
         // Six Gaussians fit these profiles to ~0.3-0.6 % relative RMS of r R(r) (observed
         // 0.0031 skin1, 0.0058 marble); require 1.5 %.
         assert!(fit.rms_error < 0.015, "{name}: rms {}", fit.rms_error);
-        // And R_d is conserved to within 2 %.
+        // And R_d is the model's (the weights are scaled to its closed form: f32 sums, 1e-4).
         let rd = sog::total(&fit.gaussians) / Model::BetterDipole.total(&m);
-        assert!((rd - Vec3::ONE).abs().max_element() < 0.02, "{name}: R_d ratio {rd}");
+        assert!((rd - Vec3::ONE).abs().max_element() < 1e-4, "{name}: R_d ratio {rd}");
         // Character of the published skin set (d'Eon et al. 2007): variances spread over
         // decades, neighbours roughly x4 apart (observed x3..x5.2; allowed 2..8), the red
         // channel reaching the widest Gaussian and blue living in the narrow ones.
@@ -333,6 +333,34 @@ fn fitter_accepts_a_monte_carlo_table_and_rejects_bad_k() {
     assert!(fit.rms_error < 0.10, "rms {}", fit.rms_error);
     assert!(sog::fit(&mc.multiple_table(), 0).is_err());
     assert!(sog::fit(&mc.multiple_table(), 9).is_err());
+}
+
+#[test]
+fn monte_carlo_fits_carry_the_tallied_reflectance() {
+    // The Gaussians' weights sum to the diffuse reflectance every technique gives the material,
+    // so a fit must carry the Monte Carlo's tally of the light that leaves, single scattering
+    // included (`mc-total`, the comparison scenes' fit). Its table of ring means, interpolated
+    // between the ring centres, integrates to more than that tally (the chords lie above the
+    // steep profile near the origin): without the energy constraint the fit followed the table
+    // and gave skin1 (eta 1.4) 0.5 / 2.1 / 3.8 % and marble (eta 1.5) 1.5 / 2.1 / 2.4 % too
+    // much light, as the techniques showed against the path tracer (marble front-lit 4-6 % too
+    // bright). The constraint is exact up to f32 sums of six weights (1e-6 relative): 1e-4.
+    for (name, eta) in [("skin1", 1.4), ("marble", 1.5)] {
+        let m = Material::jensen(name, eta).unwrap();
+        let r_max = lucent::profiles::models::default_extent(&m);
+        let mc = simulate(&m, &McConfig { photons: 20_000, r_max, bins: 200, seed: 3, ..Default::default() }).unwrap();
+        let table = mc.total_table();
+        let fit = sog::fit(&table, 6).unwrap();
+        let tally = mc.total_multiple + mc.total_single;
+        let ratio = sog::total(&fit.gaussians) / tally;
+        assert!((ratio - Vec3::ONE).abs().max_element() < 1e-4, "{name}: fit / tally {ratio}");
+        // The interpolated table does hold more than the tally (what the constraint corrects):
+        // at least 0.5 % in every channel here.
+        let table_total = integrate(&table, r_max, 20_000) / tally;
+        assert!(table_total.min_element() > 1.005, "{name}: table / tally {table_total}");
+        // And the shape still fits: MC noise at this count bounds it (a few % per ring); 10 %.
+        assert!(fit.rms_error < 0.10, "{name}: rms {}", fit.rms_error);
+    }
 }
 
 #[test]

@@ -120,6 +120,7 @@ impl McResult {
             r_mm: self.r_centres(),
             values: self.multiple.clone(),
             label: format!("Monte Carlo ({} photons)", self.photons),
+            total: Some(self.total_multiple),
         }
     }
 
@@ -130,6 +131,7 @@ impl McResult {
             r_mm: self.r_centres(),
             values: self.multiple.iter().zip(&self.single).map(|(m, s)| *m + *s).collect(),
             label: format!("Monte Carlo, single + multiple ({} photons)", self.photons),
+            total: Some(self.total_multiple + self.total_single),
         }
     }
 

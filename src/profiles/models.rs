@@ -261,6 +261,12 @@ pub trait Profile: Sync {
     fn extent(&self) -> f32;
     /// Human-readable description.
     fn describe(&self) -> String;
+    /// The total reflectance `integral 2 pi r R(r) dr` over all radii per channel, where it is
+    /// known exactly (a model's closed form, a Monte Carlo's tally); the fitter's Gaussians then
+    /// sum to it.
+    fn total(&self) -> Option<Vec3> {
+        None
+    }
 }
 
 /// An analytic model evaluated for one material.
@@ -285,6 +291,9 @@ impl Profile for AnalyticProfile {
     }
     fn describe(&self) -> String {
         format!("{} profile", self.model)
+    }
+    fn total(&self) -> Option<Vec3> {
+        Some(self.model.total(&self.material))
     }
 }
 
@@ -336,6 +345,12 @@ pub struct TableProfile {
     pub r_mm: Vec<f32>,
     pub values: Vec<Vec3>,
     pub label: String,
+    /// The exact total reflectance, where the table comes with one (a Monte Carlo's tally of
+    /// every exit). Interpolated between ring centres, a table of ring means does not integrate
+    /// to it: near the origin, where the profile is steep, the chords lie above it (Lucent's
+    /// skin1 table of 200 rings over 37.5 mm integrates to 0.7 / 1.7 / 3.1 % more than its
+    /// tally).
+    pub total: Option<Vec3>,
 }
 
 impl Profile for TableProfile {
@@ -357,6 +372,9 @@ impl Profile for TableProfile {
     }
     fn describe(&self) -> String {
         self.label.clone()
+    }
+    fn total(&self) -> Option<Vec3> {
+        self.total
     }
 }
 

@@ -7,7 +7,13 @@
 //! equally whatever its brightness). Method: variable projection — for fixed variances the
 //! weights are an exact non-negative least-squares solve (Lawson–Hanson active set) per
 //! channel, and the log-variances are optimised by restarted Nelder–Mead from a few geometric
-//! (x2, x4, x8) starting ladders. Everything is deterministic. The reported error is the
+//! (x2, x4, x8) starting ladders. Where the target knows its total reflectance exactly
+//! ([`Profile::total`]: a model's closed form, a Monte Carlo's tally), each channel's weights
+//! are then scaled to sum to it, and the error is that of the scaled set: the Gaussians carry
+//! the material's energy, not what the L2 fit of `r R(r)` happens to sum to. (Scaling inside
+//! the objective, so that the variances are chosen for the scaled weights, left Nelder–Mead in
+//! a degenerate set for marble's Monte Carlo table: two equal variances, 5.7 % RMS.)
+//! Everything is deterministic. The reported error is the
 //! relative RMS `sqrt(E_c)` per channel, and `rms_error = sqrt((E_r + E_g + E_b) / 3)`.
 //!
 //! **Fit file** (TOML, read and written here; scene files accept the same tables):
@@ -37,7 +43,7 @@ use super::presets::{self, Gaussian};
 /// Largest supported number of Gaussians.
 pub const MAX_GAUSSIANS: usize = 8;
 /// Bumped whenever the fitter's results change, to invalidate caches.
-pub const FITTER_VERSION: u32 = 1;
+pub const FITTER_VERSION: u32 = 2;
 
 /// Fitting options.
 #[derive(Clone, Debug)]
@@ -118,13 +124,19 @@ pub fn fit_with(target: &dyn Profile, k: usize, opts: &FitOptions) -> Result<Fit
         })
         .collect();
     gaussians.sort_by(|a, b| a.variance.total_cmp(&b.variance));
-    Ok(Fit {
-        gaussians,
-        rms_error: (f / 3.0).sqrt() as f32,
-        channel_error: Vec3::new(per[0].sqrt() as f32, per[1].sqrt() as f32, per[2].sqrt() as f32),
-        r_max,
-        evaluations: evals,
-    })
+    let mut channel_error = Vec3::new(per[0].sqrt() as f32, per[1].sqrt() as f32, per[2].sqrt() as f32);
+    let mut rms_error = (f / 3.0).sqrt() as f32;
+    if let Some(t) = target.total() {
+        if !t.is_finite() || t.min_element() < 0.0 {
+            bail!("the target's total reflectance must be finite and non-negative, got {t}");
+        }
+        let sum = total(&gaussians);
+        let scale = Vec3::select(sum.cmpgt(Vec3::ZERO), t / sum, Vec3::ONE);
+        gaussians.iter_mut().for_each(|g| g.weight *= scale);
+        channel_error = error_of(&gaussians, target, r_max);
+        rms_error = (channel_error.length_squared() / 3.0).sqrt();
+    }
+    Ok(Fit { gaussians, rms_error, channel_error, r_max, evaluations: evals })
 }
 
 /// Relative RMS error of `r S(r)` against `r R(r)` per channel over `[0, r_max]`, using the
