@@ -89,29 +89,44 @@ layout(set = 0, binding = 11) uniform usampler2D tsm_geometry[MAX_LIGHTS];
 #endif
 
 #ifdef TSM_GATHER
-// Sum of Gaussians R(r) for a source spread over `area` mm^2: each Gaussian widened by the
-// variance of a square of that area (area / 12 per axis), so sparse samples keep their energy.
-// On the finest level, Gaussians narrower than a texel are widened to one texel (variance =
-// area): point samples a texel apart cannot resolve them, and their sum would depend on where
+// Sum of Gaussians R(r) at offset d from a source spread over `area` mm^2 of surface: each
+// Gaussian widened by the variance of the source's footprint, so sparse samples keep their
+// energy. A light-view texel's footprint is a rectangle: cs = area cos_l across the light
+// (its cross-section) by area / cos_l along `along`, the light's direction on the surface
+// (cos_l: the light's cosine there). Its variances are cs / 12 and area / (12 cos_l). The
+// isotropic area / 12 that stood for both gathered too much where the light grazes: on a
+// plane lit at n.l 0.3, 5 % more red than tsd, splatting and the baseline's model, and more the
+// finer the map (3.5 % at 1024², 5.8 % at 4096²); at normal incidence the two are the same.
+// On the finest level, Gaussians narrower than a texel are widened to the texel along each
+// axis: point samples a texel apart cannot resolve them, and their sum would depend on where
 // the point falls between texels (moire rings); the energy is unchanged.
-vec3 profile(float r2, float area, bool finest) {
+vec3 profile(vec3 d, vec3 along, float cos_l, float area, bool finest) {
+    float da = dot(d, along);
+    float da2 = da * da;
+    float dp2 = max(dot(d, d) - da2, 0.0);
+    float ext_p = area * cos_l;  // squared extents of the footprint
+    float ext_a = area / cos_l;
     vec3 sum = vec3(0.0);
     int k = int(tsd.params.x);
     for (int i = 0; i < k; i++) {
-        float v = tsd.weights[i].a + area / 12.0;
+        float vp = tsd.weights[i].a + ext_p / 12.0;
+        float va = tsd.weights[i].a + ext_a / 12.0;
         if (finest) {
-            v = max(v, area);
+            vp = max(vp, ext_p);
+            va = max(va, ext_a);
         }
-        sum += tsd.weights[i].rgb * exp(-r2 / (2.0 * v)) / (2.0 * PI * v);
+        sum += tsd.weights[i].rgb * exp(-0.5 * (da2 / va + dp2 / vp)) / (2.0 * PI * sqrt(va * vp));
     }
     return sum;
 }
 
-// Dachsbacher & Stamminger 2003: the exitance at `world` gathered from every light's TSM,
-// hierarchically. At level l the samples are the 6x6 texels that are children of the 3x3 block
-// around the point one level up, minus the 3x3 block around it at level l (already covered by
-// the finer levels), so every texel of the map is counted exactly once, finely near the point.
-vec3 gathered_exitance(vec3 world) {
+// Dachsbacher & Stamminger 2003: the exitance at `world` (normal n) gathered from every light's
+// TSM, hierarchically. At level l the samples are the 6x6 texels that are children of the 3x3
+// block around the point one level up, minus the 3x3 block around it at level l (already
+// covered by the finer levels), so every texel of the map is counted exactly once, finely near
+// the point. The footprints' orientation is taken at `world`: its neighbourhood is the surface
+// the samples lie on (the light's cosine clamped at 0.1, as the capture's area is).
+vec3 gathered_exitance(vec3 world, vec3 n) {
     vec3 m = vec3(0.0);
     int count = int(frame.camera_position.w);
     for (int li = 0; li < count; li++) {
@@ -122,6 +137,12 @@ vec3 gathered_exitance(vec3 world) {
         if (!tsm_project(li, world, uv)) {
             continue;
         }
+        vec3 to_light;
+        vec3 e;
+        light_at(li, world, to_light, e);
+        float cos_l = clamp(abs(dot(n, to_light)), 0.1, 1.0);
+        vec3 t = to_light - dot(to_light, n) * n;
+        vec3 along = dot(t, t) > 1e-8 ? normalize(t) : vec3(0.0);
         int size0 = textureSize(tsm_flux0[li], 0).x;
         for (int l = 0; l < TSM_LEVELS; l++) {
             ivec2 size = ivec2(size0 >> l);
@@ -143,7 +164,7 @@ vec3 gathered_exitance(vec3 world) {
                         continue;
                     }
                     vec3 d = (l == 0 ? texelFetch(tsm_pos0[li], q, 0).xyz : texelFetch(tsm_pos_atlas[li], o + q, 0).xyz) - world;
-                    m += f.rgb * profile(dot(d, d), f.a, l == 0);
+                    m += f.rgb * profile(d, along, cos_l, f.a, l == 0);
                 }
             }
         }
@@ -311,7 +332,7 @@ void main() {
 #ifdef SPLAT
     vec3 exitance = splat_exitance();
 #else
-    vec3 exitance = gathered_exitance(in_world);
+    vec3 exitance = gathered_exitance(in_world, normalize(in_normal));
 #endif
     color += (exitance * pow(s.albedo, vec3(1.0 - tsd.params.y)) / PI + frame.ambient.rgb * total * s.albedo) * t_out;
 #else

@@ -274,41 +274,63 @@ fn standalone_tsm_gives_the_profile_across_the_thickness() {
 
 /// The stand-alone TSM on a uniformly lit plane conserves energy: the radiance is E sum(w) / pi
 /// (2%: the gather reaches about 4 top-level texels, where the widest Gaussian's tail is cut).
+/// A lit plane's exitance is E cos_i times the Gaussians' total and the oblique gain, at normal
+/// and at grazing incidence (n.l 0.3). The gather widens each light-view sample's Gaussians by
+/// its footprint, which at grazing incidence is a rectangle 1 / cos_i as long along the light as
+/// across it: widened isotropically, the gather came out up to 5 % too bright at n.l 0.3, where
+/// tsd, splatting and the baseline's model agree.
 #[test]
 fn standalone_tsm_conserves_energy_on_a_lit_plane() {
-    let m = marble_material();
     let plane = Shape::Plane { size_x: 120.0, size_z: 120.0, u_scale: 1.0, v_scale: 1.0, segments: 1 };
     let mut camera = Camera::new(Vec3::new(0.0, 200.0, 0.0), Vec3::ZERO, 12.0);
     camera.up = -Vec3::Z;
-    let scene = Scene {
-        name: "plane".into(),
-        source: None,
-        camera,
-        width: 64,
-        height: 64,
-        materials: vec![m.clone()],
-        objects: vec![object("plane", plane, Mat4::IDENTITY, 0)],
-        lights: vec![Light {
-            kind: LightKind::Directional { direction: -Vec3::Y },
-            color: Vec3::ONE,
-            intensity: E,
-            shadow_map_size: 1024,
-            cast_shadows: true,
-        }],
-        ambient: None,
-        interreflection: false,
-        cluster_threshold: None,
-    };
-    let mut o = RenderOptions::for_scene(&scene);
-    o.technique = Technique::Tsm;
-    o.ambient = Vec3::ZERO;
-    let mut img = common::render_validated(&scene, o);
-    common::divide_exit_model(&mut img, &scene, 0, Vec3::Y);
-    let total: Vec3 = m.sog.unwrap().iter().map(|g| g.weight).sum();
-    let i = ((32 * 64 + 32) * 4) as usize;
-    let got = Vec3::new(img.hdr_rgba32f[i], img.hdr_rgba32f[i + 1], img.hdr_rgba32f[i + 2]) * std::f32::consts::PI / E;
-    let rel = ((got - total) / total).abs().max_element();
-    assert!(rel < 0.02, "albedo {got:?}, expected {total:?} ({rel:.4})");
+    // Skin's narrow Gaussians are where the footprint's shape matters: with the isotropic
+    // widening, skin1 (its comparison scenes' mc-total fit) was 4.8 % too bright at n.l 0.3 on
+    // this 2048² map, marble 1.7 %.
+    let skin = Phys::jensen("skin1", 1.0).unwrap();
+    let mut skin_m = Material::new("skin", skin.sigma_a, skin.sigma_s_prime);
+    skin_m.eta = 1.0;
+    skin_m.sog = Some(sog::fit_cached("mc-total", 6, &skin, &sog::cache_dir()).unwrap());
+    for ((m, phys), cos_i) in [(marble_material(), marble()), (skin_m, skin)]
+        .into_iter()
+        .flat_map(|mp| [1.0f32, 0.3].map(|c| (mp.clone(), c)))
+    {
+        let total: Vec3 = m.sog.as_ref().unwrap().iter().map(|g| g.weight).sum();
+        let k = lucent::profiles::oblique::slopes(&phys);
+        let direction = Vec3::new((1.0 - cos_i * cos_i).sqrt(), -cos_i, 0.0);
+        let scene = Scene {
+            name: "plane".into(),
+            source: None,
+            camera: camera.clone(),
+            width: 64,
+            height: 64,
+            materials: vec![m.clone()],
+            objects: vec![object("plane", plane.clone(), Mat4::IDENTITY, 0)],
+            lights: vec![Light {
+                kind: LightKind::Directional { direction },
+                color: Vec3::ONE,
+                intensity: E,
+                shadow_map_size: 2048,
+                cast_shadows: true,
+            }],
+            ambient: None,
+            interreflection: false,
+            cluster_threshold: None,
+        };
+        let mut o = RenderOptions::for_scene(&scene);
+        o.technique = Technique::Tsm;
+        o.ambient = Vec3::ZERO;
+        let mut img = common::render_validated(&scene, o);
+        common::divide_exit_model(&mut img, &scene, 0, Vec3::Y);
+        let want = total * cos_i * lucent::profiles::oblique::factor(k, 1.0, cos_i);
+        let i = ((32 * 64 + 32) * 4) as usize;
+        let got =
+            Vec3::new(img.hdr_rgba32f[i], img.hdr_rgba32f[i + 1], img.hdr_rgba32f[i + 2]) * std::f32::consts::PI / E;
+        // The sum over light-view samples of Gaussians widened by their footprints: within 1 %
+        // (observed 0.2-0.9 %, both materials, both angles); 2 %.
+        let rel = ((got - want) / want).abs().max_element();
+        assert!(rel < 0.02, "{} n.l {cos_i}: exitance {got:?} / E, expected {want:?} ({rel:.4})", m.name);
+    }
 }
 
 /// The splat techniques on the same back-lit wedge, reported against the slab model (the
