@@ -301,7 +301,7 @@ fn standalone_tsm_conserves_energy_on_a_lit_plane() {
         let scene = Scene {
             name: "plane".into(),
             source: None,
-            camera: camera.clone(),
+            camera,
             width: 64,
             height: 64,
             materials: vec![m.clone()],
