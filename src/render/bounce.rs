@@ -814,20 +814,13 @@ intensity = 1.0
 "#;
         let scene = Scene::from_toml_str(text, std::path::Path::new("ball.toml"), &LoadOptions::default()).unwrap();
         let ir = Interreflection::new(&scene, true, 16, 1);
-        let mesh = &scene.objects[0].mesh;
-        let mut area = vec![0.0f32; mesh.vertex_count()];
-        for t in mesh.indices.chunks_exact(3) {
-            let p = |i: u32| ir.pos[i as usize];
-            let third = (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0])).length() / 6.0;
-            for v in t {
-                area[*v as usize] += third;
-            }
-        }
+        // One object: its vertices are the scene's, in order.
+        let area = &ir.area;
         // Light entering the front half, none at the back.
         let entered: Vec<Vec3> =
             ir.pos.iter().map(|p| if p.z > 0.0 { Vec3::new(1.0, 0.5, 0.25) } else { Vec3::ZERO }).collect();
         let out = ir.scatter(&entered);
-        let power = |m: &[Vec3]| m.iter().zip(&area).map(|(m, a)| *m * *a).sum::<Vec3>();
+        let power = |m: &[Vec3]| m.iter().zip(area).map(|(m, a)| *m * *a).sum::<Vec3>();
         let (p_in, p_out) = (power(&entered), power(&out));
         // Exact up to float sums over ~2300 vertices.
         assert!(((p_out - p_in) / p_in).abs().max_element() < 1e-3, "entered {p_in}, left {p_out}");
