@@ -291,45 +291,45 @@ fn standalone_tsm_conserves_energy_on_a_lit_plane() {
     let mut skin_m = Material::new("skin", skin.sigma_a, skin.sigma_s_prime);
     skin_m.eta = 1.0;
     skin_m.sog = Some(sog::fit_cached("mc-total", 6, &skin, &sog::cache_dir()).unwrap());
-    for ((m, phys), cos_i) in [(marble_material(), marble()), (skin_m, skin)]
-        .into_iter()
-        .flat_map(|mp| [1.0f32, 0.3].map(|c| (mp.clone(), c)))
-    {
+    for (m, phys) in [(marble_material(), marble()), (skin_m, skin)] {
         let total: Vec3 = m.sog.as_ref().unwrap().iter().map(|g| g.weight).sum();
         let k = lucent::profiles::oblique::slopes(&phys);
-        let direction = Vec3::new((1.0 - cos_i * cos_i).sqrt(), -cos_i, 0.0);
-        let scene = Scene {
-            name: "plane".into(),
-            source: None,
-            camera,
-            width: 64,
-            height: 64,
-            materials: vec![m.clone()],
-            objects: vec![object("plane", plane.clone(), Mat4::IDENTITY, 0)],
-            lights: vec![Light {
-                kind: LightKind::Directional { direction },
-                color: Vec3::ONE,
-                intensity: E,
-                shadow_map_size: 2048,
-                cast_shadows: true,
-            }],
-            ambient: None,
-            interreflection: false,
-            cluster_threshold: None,
-        };
-        let mut o = RenderOptions::for_scene(&scene);
-        o.technique = Technique::Tsm;
-        o.ambient = Vec3::ZERO;
-        let mut img = common::render_validated(&scene, o);
-        common::divide_exit_model(&mut img, &scene, 0, Vec3::Y);
-        let want = total * cos_i * lucent::profiles::oblique::factor(k, 1.0, cos_i);
-        let i = ((32 * 64 + 32) * 4) as usize;
-        let got =
-            Vec3::new(img.hdr_rgba32f[i], img.hdr_rgba32f[i + 1], img.hdr_rgba32f[i + 2]) * std::f32::consts::PI / E;
-        // The sum over light-view samples of Gaussians widened by their footprints: within 1 %
-        // (observed 0.2-0.9 %, both materials, both angles); 2 %.
-        let rel = ((got - want) / want).abs().max_element();
-        assert!(rel < 0.02, "{} n.l {cos_i}: exitance {got:?} / E, expected {want:?} ({rel:.4})", m.name);
+        for cos_i in [1.0f32, 0.3] {
+            let direction = Vec3::new((1.0 - cos_i * cos_i).sqrt(), -cos_i, 0.0);
+            let scene = Scene {
+                name: "plane".into(),
+                source: None,
+                camera,
+                width: 64,
+                height: 64,
+                materials: vec![m.clone()],
+                objects: vec![object("plane", plane.clone(), Mat4::IDENTITY, 0)],
+                lights: vec![Light {
+                    kind: LightKind::Directional { direction },
+                    color: Vec3::ONE,
+                    intensity: E,
+                    shadow_map_size: 2048,
+                    cast_shadows: true,
+                }],
+                ambient: None,
+                interreflection: false,
+                cluster_threshold: None,
+            };
+            let mut o = RenderOptions::for_scene(&scene);
+            o.technique = Technique::Tsm;
+            o.ambient = Vec3::ZERO;
+            let mut img = common::render_validated(&scene, o);
+            common::divide_exit_model(&mut img, &scene, 0, Vec3::Y);
+            let want = total * cos_i * lucent::profiles::oblique::factor(k, 1.0, cos_i);
+            let i = ((32 * 64 + 32) * 4) as usize;
+            let got = Vec3::new(img.hdr_rgba32f[i], img.hdr_rgba32f[i + 1], img.hdr_rgba32f[i + 2])
+                * std::f32::consts::PI
+                / E;
+            // The sum over light-view samples of Gaussians widened by their footprints: within 1 %
+            // (observed 0.2-0.9 %, both materials, both angles); 2 %.
+            let rel = ((got - want) / want).abs().max_element();
+            assert!(rel < 0.02, "{} n.l {cos_i}: exitance {got:?} / E, expected {want:?} ({rel:.4})", m.name);
+        }
     }
 }
 
