@@ -85,6 +85,12 @@ pub fn fit_with(target: &dyn Profile, k: usize, opts: &FitOptions) -> Result<Fit
     if !(1..=MAX_GAUSSIANS).contains(&k) {
         bail!("the number of Gaussians must be between 1 and {MAX_GAUSSIANS}, got {k}");
     }
+    let total_target = target.total();
+    if let Some(t) = total_target {
+        if !t.is_finite() || t.min_element() < 0.0 {
+            bail!("the target's total reflectance must be finite and non-negative, got {t}");
+        }
+    }
     let r_max = opts.r_max.unwrap_or_else(|| target.extent());
     if !(r_max.is_finite() && r_max > 0.0) {
         bail!("fit range must be positive, got {r_max} mm");
@@ -126,10 +132,7 @@ pub fn fit_with(target: &dyn Profile, k: usize, opts: &FitOptions) -> Result<Fit
     gaussians.sort_by(|a, b| a.variance.total_cmp(&b.variance));
     let mut channel_error = Vec3::new(per[0].sqrt() as f32, per[1].sqrt() as f32, per[2].sqrt() as f32);
     let mut rms_error = (f / 3.0).sqrt() as f32;
-    if let Some(t) = target.total() {
-        if !t.is_finite() || t.min_element() < 0.0 {
-            bail!("the target's total reflectance must be finite and non-negative, got {t}");
-        }
+    if let Some(t) = total_target {
         let sum = total(&gaussians);
         let scale = Vec3::select(sum.cmpgt(Vec3::ZERO), t / sum, Vec3::ONE);
         gaussians.iter_mut().for_each(|g| g.weight *= scale);
